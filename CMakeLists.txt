@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(cwm VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+# x86-64-v3 (AVX2 + FMA) is what every machine of this project's kind has; results are
+# reproducible bit for bit on one ISA level, so the level is fixed rather than "native".
+option(CWM_X86_64_V3 "Compile for x86-64-v3 (AVX2, FMA)" ON)
+option(CWM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(CWM_X86_64_V3 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  add_compile_options(-march=x86-64-v3)
+endif()
+if(CWM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Ceres REQUIRED)
+find_package(Threads REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(Boost 1.74 REQUIRED COMPONENTS iostreams)
+find_package(SUNDIALS REQUIRED)
+
+# Random123 is header-only; Debian ships it without a CMake package.
+find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
+
+# The golden vectors live beside the repository (../shared/golden); tests find them here.
+set(CWM_GOLDEN_DIR "${CMAKE_SOURCE_DIR}/../shared/golden" CACHE PATH "golden vectors")
+
+enable_testing()
+include(cmake/cwm_helpers.cmake)
+
+add_subdirectory(lib)
+add_subdirectory(integrators)
+add_subdirectory(studies)
+add_subdirectory(tests)
+add_subdirectory(paper)

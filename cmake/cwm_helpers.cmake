@@ -1,0 +1,19 @@
+# cwm_add_test(NAME src... [LIBS lib...]): a GoogleTest executable registered with ctest.
+# Tests run from the build directory; CWM_GOLDEN_DIR and CWM_SOURCE_DIR are compiled in.
+function(cwm_add_test name)
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE cwm_core ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE
+    CWM_GOLDEN_DIR="${CWM_GOLDEN_DIR}" CWM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    CWM_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  include(GoogleTest)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+# cwm_add_benchmark(NAME src... [LIBS lib...]): a Google Benchmark executable (not a test).
+function(cwm_add_benchmark name)
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE cwm_core ${T_LIBS} benchmark::benchmark)
+endfunction()

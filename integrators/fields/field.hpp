@@ -1,0 +1,38 @@
+// The force-field interface every integrator sub-step and reference solver reads.
+//
+// Sign convention (the reference's): `force` is the gradient-like field of the potential, so the
+// momentum equation is  dp/dt = -force + control - gamma p + beta lambda^-2 F p.  For a
+// conservative analytic field force = grad Phi exactly; for the learned world model `force` is the
+// potential net's force head, which is *not* the gradient of its `phi` (REFERENCE.md 7.6).
+#pragma once
+#include "core/types.hpp"
+
+namespace cwm {
+
+// Values of a field at a batch of points z [B, D].
+template <class T>
+struct FieldValues {
+  Mat<T> force;    // [B, D]
+  Mat<T> control;  // [B, D]; zero for fields without a control part
+  Mat<T> phi;      // [B, 1]  the potential whose energy the integrators monitor
+};
+
+// A force field on the ball (or on R^D, for the flat metric). One level of virtual dispatch:
+// the CLI and the studies choose fields at run time, and one evaluation is a batched
+// computation, so the call costs nothing that matters.
+template <class T>
+class Field {
+ public:
+  virtual ~Field() = default;
+  virtual int dim() const = 0;
+  // Fills force, control and phi at z [B, D].
+  virtual void evaluate(const Mat<T>& z, FieldValues<T>& out) const = 0;
+  // Whether curl() is non-zero; schemes skip the rotation when it is not.
+  virtual bool has_curl() const = 0;
+  // The antisymmetric curl F(z) [B, D*D] (row b holds a row-major D x D matrix), *before* the
+  // coupling beta_curl of the rotation sub-step.
+  virtual void curl(const Mat<T>& z, Mat<T>& F) const = 0;
+  virtual std::string name() const = 0;
+};
+
+}  // namespace cwm

@@ -1,0 +1,1 @@
+# The paper is built by the `paper` target (pdflatex); it is not part of `all`.

@@ -1,0 +1,14 @@
+# Every tests/**/*_test.cpp is one GoogleTest executable; every tests/bench/*_bench.cpp one
+# Google Benchmark executable (benchmarks are run by hand, never as tests).
+file(GLOB_RECURSE CWM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+foreach(src ${CWM_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  cwm_add_test(${name} ${src} LIBS cwm_integrators cwm_study_common)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+endforeach()
+
+file(GLOB CWM_BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)
+foreach(src ${CWM_BENCHES})
+  get_filename_component(name ${src} NAME_WE)
+  cwm_add_benchmark(${name} ${src} LIBS cwm_integrators)
+endforeach()
