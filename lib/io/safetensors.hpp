@@ -36,6 +36,7 @@ struct Tensor {
 struct File {
   std::map<std::string, Tensor> tensors;
   std::map<std::string, std::string> metadata;
+  std::string source;  // where it was read from (`parse`'s `what`), for error messages
 
   bool has(const std::string& name) const { return tensors.count(name) != 0; }
   // The tensor or an InputError naming it and the file.

@@ -1,0 +1,75 @@
+#include "io/atomic_file.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <system_error>
+
+#include "core/types.hpp"
+
+namespace cwm::io {
+
+namespace {
+
+// Owns a POSIX descriptor so every early exit closes it. POSIX rather than std::ofstream
+// because only fsync() guarantees the data reach the disk before the rename publishes them.
+struct Fd {
+  int fd = -1;
+  ~Fd() {
+    if (fd >= 0) ::close(fd);
+  }
+  int release() {
+    int f = fd;
+    fd = -1;
+    return f;
+  }
+};
+
+[[noreturn]] void fail(const std::string& path, const std::string& tmp, const std::string& what) {
+  std::error_code ignored;
+  std::filesystem::remove(tmp, ignored);
+  throw InputError(path + ": cannot write: " + what);
+}
+
+std::string errno_text(const char* op) { return std::string(op) + ": " + std::strerror(errno); }
+
+}  // namespace
+
+std::string temporary_path_for(const std::string& path) {
+  return path + ".tmp." + std::to_string(::getpid());
+}
+
+void write_file_atomic(const std::string& path, std::span<const std::byte> bytes) {
+  const std::string tmp = temporary_path_for(path);
+  Fd out;
+  out.fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (out.fd < 0) fail(path, tmp, errno_text("open"));
+
+  const std::byte* p = bytes.data();
+  size_t left = bytes.size();
+  while (left > 0) {
+    const ssize_t n = ::write(out.fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail(path, tmp, errno_text("write"));
+    }
+    p += n;
+    left -= static_cast<size_t>(n);
+  }
+  if (::fsync(out.fd) != 0) fail(path, tmp, errno_text("fsync"));
+  // close() can report a deferred write error (e.g. on network filesystems): check it.
+  if (::close(out.release()) != 0) fail(path, tmp, errno_text("close"));
+
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) fail(path, tmp, "rename: " + ec.message());
+}
+
+void write_file_atomic(const std::string& path, std::string_view text) {
+  write_file_atomic(path, std::as_bytes(std::span<const char>(text.data(), text.size())));
+}
+
+}  // namespace cwm::io
