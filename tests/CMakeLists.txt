@@ -3,7 +3,11 @@
 file(GLOB_RECURSE CWM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src ${CWM_TESTS})
   get_filename_component(name ${src} NAME_WE)
-  cwm_add_test(${name} ${src} LIBS cwm_integrators cwm_study_common)
+  if(src MATCHES "/tests/studies/")
+    cwm_add_test(${name} ${src} LIBS cwm_integrators cwm_study_common)
+  else()
+    cwm_add_test(${name} ${src} LIBS cwm_integrators)
+  endif()
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endforeach()
 

@@ -1,0 +1,13 @@
+// The CFL squashing map psi_X(y) = X y / (X + |y|) (design 5): direction-preserving, |psi| < X.
+#pragma once
+#include "geometry/poincare.hpp"
+
+namespace cwm {
+
+template <class T>
+void squash_rows(Mat<T>& y, double X) {
+  const Vec<T> n = geom::norms(y);
+  for (Index b = 0; b < y.rows(); ++b) y.row(b) = (T(X) / (T(X) + n(b))) * y.row(b);
+}
+
+}  // namespace cwm

@@ -1,0 +1,33 @@
+// cwm: the command-line oracle. Each subcommand lives in its own file (cli/cmd_*.cpp) and
+// registers itself here; every failure is one line on stderr and exit code 1 (2 for usage).
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "cli/commands.hpp"
+#include "core/types.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"cwm: the covariant geometric world model toolkit"};
+  app.require_subcommand(1);
+  app.set_help_all_flag("--help-all", "Expand all help");
+  std::vector<cwm::cli::Command> commands = cwm::cli::all_commands();
+  for (auto& c : commands) c.attach(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::cerr << "cwm: " << e.what() << "\n";
+    return 2;
+  }
+  try {
+    for (auto& c : commands)
+      if (c.parsed()) return c.run();
+  } catch (const cwm::InputError& e) {
+    std::cerr << "cwm: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "cwm: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 1;
+}

@@ -1,0 +1,155 @@
+#include "model/model_io.hpp"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "integrators/noise.hpp"
+
+namespace cwm {
+
+ModelConfig config_from_metadata(const io::File& f, const std::string& what) {
+  auto it = f.metadata.find("config");
+  if (it == f.metadata.end()) throw InputError(what + ": no __metadata__.config (pass --config)");
+  return parse_config_text(it->second, what + " __metadata__.config");
+}
+
+WorldModelParams<double> params_from_state_dict(const io::File& f, const ModelConfig& c, const std::string& what) {
+  WorldModelParams<double> w;
+  std::vector<std::string> problems;
+  std::set<std::string> expected;
+  const auto tri = upper_triangle(c.latent_dim);
+  visit_params<double>(w, c, [&](const std::string& name, Mat<double>& m, const std::vector<int64_t>& shape, ParamRole role) {
+    expected.insert(name);
+    auto it = f.tensors.find(name);
+    if (it == f.tensors.end()) {
+      problems.push_back("missing " + name + " " + io::shape_string(shape));
+      return;
+    }
+    const io::Tensor& t = it->second;
+    if (t.shape != shape) {
+      problems.push_back(name + " has shape " + io::shape_string(t.shape) + ", expected " + io::shape_string(shape));
+      return;
+    }
+    const auto [rows, cols] = matrix_layout(shape);
+    if (role == ParamRole::Index) {
+      if (t.dtype != io::DType::I64) {
+        problems.push_back(name + " must be I64, got " + io::dtype_name(t.dtype));
+        return;
+      }
+      const auto v = t.to_int64();
+      m.resize(rows, 1);
+      const bool is_rows = name.find("_tri_rows") != std::string::npos;
+      for (Index i = 0; i < rows; ++i) {
+        m(i, 0) = double(v[i]);
+        const int want = is_rows ? tri[i].first : tri[i].second;
+        if (v[i] != want) {
+          problems.push_back(name + " is not the row-major strict upper triangle");
+          return;
+        }
+      }
+      return;
+    }
+    if (t.dtype != io::DType::F64 && t.dtype != io::DType::F32) {
+      problems.push_back(name + " must be F64 or F32, got " + io::dtype_name(t.dtype));
+      return;
+    }
+    const auto v = t.to_doubles();
+    m.resize(rows, cols);
+    for (Index i = 0; i < m.size(); ++i) {
+      m.data()[i] = v[i];
+      if (!std::isfinite(v[i])) {
+        problems.push_back(name + " contains NaN or Inf");
+        return;
+      }
+    }
+  });
+  for (const auto& [name, t] : f.tensors)
+    if (!expected.count(name)) problems.push_back("unexpected " + name);
+  if (!problems.empty()) {
+    std::string msg = what + ": " + std::to_string(problems.size()) + " state-dict problem(s): ";
+    for (size_t i = 0; i < problems.size(); ++i) msg += (i ? "; " : "") + problems[i];
+    throw InputError(msg);
+  }
+  return w;
+}
+
+io::File state_dict(WorldModelParams<double>& w, const ModelConfig& c, bool f32) {
+  io::File f;
+  visit_params<double>(w, c, [&](const std::string& name, Mat<double>& m, const std::vector<int64_t>& shape, ParamRole role) {
+    if (role == ParamRole::Index) {
+      std::vector<int64_t> v(m.size());
+      for (Index i = 0; i < m.size(); ++i) v[i] = static_cast<int64_t>(m.data()[i]);
+      f.tensors[name] = io::Tensor::from_int64(io::DType::I64, shape, v);
+    } else {
+      f.tensors[name] = io::Tensor::from_doubles(f32 ? io::DType::F32 : io::DType::F64, shape,
+                                                 std::vector<double>(m.data(), m.data() + m.size()));
+    }
+  });
+  f.metadata["config"] = to_json_text(c);
+  return f;
+}
+
+namespace {
+// Uniform in [0, 1) from the same Philox stream family as the noise (distinct "call" space).
+double philox_uniform(uint64_t seed, uint64_t tensor, uint64_t i) {
+  // A normal draw's CDF is uniform; Phi(x) = erfc(-x / sqrt 2) / 2.
+  return 0.5 * std::erfc(-philox_normal(seed, (1ull << 40) + tensor, i, 1) / std::sqrt(2.0));
+}
+}  // namespace
+
+WorldModelParams<double> init_params(const ModelConfig& c, uint64_t seed) {
+  WorldModelParams<double> w;
+  const int D = c.latent_dim, d = c.d_model;
+  const auto tri = upper_triangle(D);
+  uint64_t tensor = 0;
+  visit_params<double>(w, c, [&](const std::string& name, Mat<double>& m, const std::vector<int64_t>& shape, ParamRole role) {
+    const auto [rows, cols] = matrix_layout(shape);
+    m.resize(rows, cols);
+    const uint64_t id = tensor++;
+    auto normal = [&](Index i) { return philox_normal(seed, id, uint64_t(i), 0); };
+    auto ends_with = [&](const std::string& s) { return name.size() >= s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0; };
+    if (role == ParamRole::Index) {
+      const bool is_rows = ends_with("_tri_rows");
+      for (Index i = 0; i < rows; ++i) m(i, 0) = is_rows ? tri[i].first : tri[i].second;
+    } else if (role == ParamRole::Buffer) {  // _u: a normalised standard normal
+      for (Index i = 0; i < m.size(); ++i) m.data()[i] = normal(i);
+      m /= std::max(m.norm(), 1e-12);
+    } else if (ends_with("chart_embeddings") || ends_with("action_tok.weight") || ends_with("pos_embed")) {
+      for (Index i = 0; i < m.size(); ++i) m.data()[i] = 0.02 * normal(i);
+    } else if (ends_with("chart_centers")) {  // 0.3 normalize(N(0, I)) per row
+      for (Index i = 0; i < m.size(); ++i) m.data()[i] = normal(i);
+      for (Index r = 0; r < rows; ++r) m.row(r) *= 0.3 / std::max(m.row(r).norm(), 1e-12);
+    } else if (ends_with("W_Qzv")) {
+      m.setZero();
+    } else if (ends_with("W_Q_gamma")) {
+      m.setZero();
+      for (int a = 0; a < std::min(D, d); ++a)
+        for (int i = 0; i < D; ++i)
+          for (int j = 0; j < D; ++j) {
+            if ((i == a) != (j == a)) m(a, i * D + j) = 0.01;
+            else if (i == j && i != a) m(a, i * D + j) = -0.01;
+          }
+    } else {  // linear and spectral weights: uniform in +-1/sqrt(fan_in)
+      const double bound = 1.0 / std::sqrt(double(shape.back()));
+      for (Index i = 0; i < m.size(); ++i) m.data()[i] = bound * (2.0 * philox_uniform(seed, id, uint64_t(i)) - 1.0);
+    }
+  });
+  return w;
+}
+
+WorldModel<double> load_world_model(const std::string& path, const std::string& config_override) {
+  const io::File f = io::read(path);
+  const ModelConfig c = config_override.empty() ? config_from_metadata(f, path) : parse_config_text(config_override, "--config");
+  return WorldModel<double>(c, params_from_state_dict(f, c, path));
+}
+
+int64_t parameter_count(WorldModelParams<double>& w, const ModelConfig& c, bool trainable_only) {
+  int64_t n = 0;
+  visit_params<double>(w, c, [&](const std::string&, Mat<double>& m, const std::vector<int64_t>&, ParamRole role) {
+    if (!trainable_only || role == ParamRole::Weight) n += m.size();
+  });
+  return n;
+}
+
+}  // namespace cwm

@@ -1,0 +1,166 @@
+// The world model's forward rollout, conditional jump and supervised integration
+// (REFERENCE.md 4), driven by the integrator library's Stepper with any scheme.
+#pragma once
+#include <vector>
+
+#include "integrators/fields/world_model_field.hpp"
+#include "integrators/stepper.hpp"
+#include "model/world_model.hpp"
+
+namespace cwm {
+
+// The stepper parameters of the model's configuration with the reference's variants.
+template <class T>
+StepParams reference_step_params(const WorldModel<T>& m) {
+  const ModelConfig& c = m.config();
+  const CflBounds cfl = cfl_bounds(c.min_length, c.dt, c.gamma_friction, c.T_c, c.latent_dim);
+  StepParams p;
+  p.h = c.dt;
+  p.gamma = c.gamma_friction;
+  p.T_c = c.T_c;
+  p.beta_curl = c.beta_curl;
+  p.F_max = cfl.F_max;
+  p.V_alg = cfl.V_alg;
+  p.cf_max = cfl.cf_max;
+  p.rotation_on = c.use_boris;
+  return p;
+}
+
+template <class T>
+struct JumpResult {
+  Mat<T> z, p, chart_logits, rw;
+  std::vector<bool> jumped;
+};
+
+// The conditional jump: Boltzmann argmax against argmax rw; jumpers teleport to the projected
+// target center with fresh momentum; rw <- softmax(chart_logits) for everyone.
+template <class T>
+JumpResult<T> conditional_jump(const WorldModel<T>& m, const Mat<T>& z, const Mat<T>& p, const Mat<T>& a,
+                               const Mat<T>& rw, const Mat<T>* phi_z = nullptr) {
+  JumpResult<T> r{z, p, m.chart_logits(z, a, rw), {}, {}};
+  const Mat<T> L = m.boltzmann_logits(z, rw, phi_z);
+  const Mat<T>& centers = m.params().chart_predictor.chart_tok.chart_centers;
+  r.jumped.assign(z.rows(), false);
+  for (Index b = 0; b < z.rows(); ++b) {
+    const Index target = row_argmax(L, b);
+    if (row_argmax(rw, b) == target) continue;
+    r.jumped[b] = true;
+    const Mat<T> zj = geom::project_to_ball(Mat<T>(centers.row(target)));
+    r.z.row(b) = zj.row(0);
+    r.p.row(b) = m.momentum_init(zj).row(0);
+  }
+  r.rw = softmax_rows(r.chart_logits);
+  return r;
+}
+
+template <class T>
+struct RolloutOutput {
+  Index B = 0, H = 0;
+  Mat<T> z_trajectory, momenta;  // [B, H*D]
+  Mat<T> chart_logits;           // [B, H*K]
+  std::vector<uint8_t> jumped;   // [B*H]
+  Mat<T> phi_eff;                // [B, H]
+  Mat<T> hodge_conservative_ratio, hodge_solenoidal_ratio, hodge_harmonic_ratio;  // [B, H]
+  Mat<T> hodge_harmonic_forces;  // [B, H*D]
+  Mat<T> router_weights_final;   // [B, K]
+  Mat<T> energy;                 // [B, H*N]  E_s after every sub-step
+  T energy_var = T(0);
+};
+
+// forward(z0 [B, D], actions [B, H*A], rw0 [B, K]) with every thermostat draw from `noise`.
+template <class T>
+RolloutOutput<T> rollout(const WorldModel<T>& m, const Mat<T>& z0, const Mat<T>& actions, const Mat<T>& rw0,
+                         NoiseSource<T>& noise, const Scheme& scheme = seed_scheme(),
+                         std::optional<StepParams> params = std::nullopt) {
+  const ModelConfig& c = m.config();
+  const Index B = z0.rows(), D = c.latent_dim, A = c.action_dim, K = c.num_charts, N = c.n_refine_steps;
+  const Index H = actions.cols() / A;
+  RolloutOutput<T> o;
+  o.B = B, o.H = H;
+  o.z_trajectory.resize(B, H * D), o.momenta.resize(B, H * D), o.chart_logits.resize(B, H * K);
+  o.jumped.assign(B * H, 0);
+  o.phi_eff.resize(B, H), o.hodge_harmonic_forces.resize(B, H * D);
+  o.hodge_conservative_ratio.resize(B, H), o.hodge_solenoidal_ratio.resize(B, H), o.hodge_harmonic_ratio.resize(B, H);
+  o.energy.resize(B, H * N);
+
+  Stepper<T> stepper(scheme, params ? *params : reference_step_params(m));
+  WorldModelField<T> field(m);
+  Mat<T> z = z0, p = m.momentum_init(z0), rw = rw0, phi;
+  bool have_phi = false;  // phi(z, rw) of the last sub-step: the jump's V_z at the same (z, rw)
+  HodgeDiagnostics<T> hodge;
+  for (Index t = 0; t < H; ++t) {
+    const Mat<T> a = actions.middleCols(t * A, A);
+    if (c.use_jump) {
+      JumpResult<T> j = conditional_jump(m, z, p, a, rw, have_phi ? &phi : nullptr);
+      z = std::move(j.z), p = std::move(j.p), rw = std::move(j.rw);
+      o.chart_logits.middleCols(t * K, K) = j.chart_logits;
+      for (Index b = 0; b < B; ++b) o.jumped[b * H + t] = j.jumped[b];
+    } else {
+      o.chart_logits.middleCols(t * K, K) = m.chart_logits(z, a, rw);
+    }
+    field.set_context(rw, a);
+    stepper.invalidate();
+    for (Index s = 0; s < N; ++s) {
+      phi = stepper.step(z, p, field, noise, &hodge);
+      const Vec<T> gi = geom::g_inv(z), p2 = geom::sq_norms(p);
+      for (Index b = 0; b < B; ++b) o.energy(b, t * N + s) = phi(b, 0) + T(0.5) * gi(b) * p2(b);
+    }
+    have_phi = true;
+    o.z_trajectory.middleCols(t * D, D) = z;
+    o.momenta.middleCols(t * D, D) = p;
+    o.phi_eff.col(t) = phi.col(0);
+    o.hodge_conservative_ratio.col(t) = hodge.conservative_ratio;
+    o.hodge_solenoidal_ratio.col(t) = hodge.solenoidal_ratio;
+    o.hodge_harmonic_ratio.col(t) = hodge.harmonic_ratio;
+    o.hodge_harmonic_forces.middleCols(t * D, D) = hodge.harmonic;
+  }
+  o.router_weights_final = rw;
+  // energy_var: unbiased variance over the N sub-steps, averaged over b and t.
+  T acc = T(0);
+  for (Index b = 0; b < B; ++b)
+    for (Index t = 0; t < H; ++t) {
+      T mean = T(0);
+      for (Index s = 0; s < N; ++s) mean += o.energy(b, t * N + s);
+      mean /= T(double(N));
+      T var = T(0);
+      for (Index s = 0; s < N; ++s) {
+        const T e = o.energy(b, t * N + s) - mean;
+        var += e * e;
+      }
+      acc += var / T(double(N - 1));
+    }
+  o.energy_var = acc / T(double(B * H));
+  return o;
+}
+
+template <class T>
+struct SupervisedTrajectory {
+  std::vector<Mat<T>> z, p;  // n + 1 entries [B, D], start included
+  std::vector<Mat<T>> phi;   // n entries [B, 1]
+  std::vector<HodgeDiagnostics<T>> hodge;  // n entries
+};
+
+// n deterministic steps (c2 = 0, cf_max kept) from (z, p) with action a and chart weights rw.
+template <class T>
+SupervisedTrajectory<T> supervised_integration(const WorldModel<T>& m, const Mat<T>& z0, const Mat<T>& p0,
+                                               const Mat<T>& a, const Mat<T>& rw, int n,
+                                               const Scheme& scheme = seed_scheme()) {
+  StepParams par = reference_step_params(m);
+  par.c2_override = 0.0;
+  Stepper<T> stepper(scheme, par);
+  WorldModelField<T> field(m);
+  field.set_context(rw, a);
+  ZeroNoise<T> noise;
+  SupervisedTrajectory<T> tr;
+  Mat<T> z = z0, p = p0;
+  tr.z.push_back(z), tr.p.push_back(p);
+  for (int s = 0; s < n; ++s) {
+    HodgeDiagnostics<T> h;
+    tr.phi.push_back(stepper.step(z, p, field, noise, &h));
+    tr.hodge.push_back(std::move(h));
+    tr.z.push_back(z), tr.p.push_back(p);
+  }
+  return tr;
+}
+
+}  // namespace cwm
