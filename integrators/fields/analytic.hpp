@@ -256,7 +256,10 @@ class SumField final : public Field<T> {
   }
   std::string name() const override {
     std::string n;
-    for (const auto& t : terms_) n += (n.empty() ? "" : "+") + t->name();
+    for (const auto& t : terms_) {
+      if (!n.empty()) n += '+';
+      n += t->name();
+    }
     return n;
   }
   const std::vector<std::unique_ptr<Field<T>>>& terms() const { return terms_; }

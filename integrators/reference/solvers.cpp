@@ -34,7 +34,10 @@ detail::BackendRun run_backend(const std::string& solver, const detail::BackendI
   if (solver == "odeint-rk78") return detail::run_odeint_rk78(in);
   if (solver == "odeint-bs") return detail::run_odeint_bulirsch_stoer(in);
   std::string known;
-  for (const auto& n : solver_names()) known += (known.empty() ? "" : ", ") + n;
+  for (const auto& n : solver_names()) {
+    if (!known.empty()) known += ", ";
+    known += n;
+  }
   throw InputError("unknown reference solver '" + solver + "' (known: " + known + ")");
 }
 
