@@ -7,6 +7,7 @@
 
 namespace cwm::cli {
 
+namespace {
 std::function<int()> add_info(CLI::App& app) {
   auto path = std::make_shared<std::string>();
   auto* s = app.add_subcommand("info", "Show a weights file's configuration, tensors and parameter count");
@@ -23,5 +24,8 @@ std::function<int()> add_info(CLI::App& app) {
     return 0;
   };
 }
+
+const bool registered = register_command(120, add_info);
+}  // namespace
 
 }  // namespace cwm::cli

@@ -6,6 +6,7 @@
 
 namespace cwm::cli {
 
+namespace {
 std::function<int()> add_init(CLI::App& app) {
   struct Opts {
     std::string config, out;
@@ -27,5 +28,8 @@ std::function<int()> add_init(CLI::App& app) {
     return 0;
   };
 }
+
+const bool registered = register_command(110, add_init);
+}  // namespace
 
 }  // namespace cwm::cli

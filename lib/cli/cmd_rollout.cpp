@@ -7,6 +7,7 @@
 
 namespace cwm::cli {
 
+namespace {
 std::function<int()> add_rollout(CLI::App& app) {
   struct Opts {
     std::string weights, inputs, out, config;
@@ -52,5 +53,8 @@ std::function<int()> add_rollout(CLI::App& app) {
     return 0;
   };
 }
+
+const bool registered = register_command(100, add_rollout);
+}  // namespace
 
 }  // namespace cwm::cli

@@ -1,5 +1,7 @@
-// The subcommand registry of the `cwm` executable. A command is a function that adds its
-// subcommand (options bound to its own state) and returns the action to run when it was chosen.
+// The subcommand registry of the `cwm` executable. Each cli/cmd_*.cpp registers itself with
+//   static const bool registered = cwm::cli::register_command(100, add_rollout);
+// (the number orders `cwm --help`), so adding a command never edits a shared list. A registration
+// function adds its subcommand (options bound to its own state) and returns the action to run.
 #pragma once
 #include <CLI/CLI.hpp>
 #include <functional>
@@ -11,8 +13,11 @@
 
 namespace cwm::cli {
 
+using AddCommand = std::function<std::function<int()>(CLI::App&)>;
+
 struct Command {
-  std::function<std::function<int()>(CLI::App&)> add;  // registers the subcommand
+  int order = 0;
+  AddCommand add;
   CLI::App* sub = nullptr;
   std::function<int()> action;
 
@@ -26,13 +31,13 @@ struct Command {
   int run() const { return action(); }
 };
 
-// One registration function per cli/cmd_*.cpp.
-std::function<int()> add_rollout(CLI::App& app);
-std::function<int()> add_init(CLI::App& app);
-std::function<int()> add_info(CLI::App& app);
-
-inline std::vector<Command> all_commands() {
-  return {{add_rollout}, {add_init}, {add_info}};
+inline std::vector<Command>& registry() {
+  static std::vector<Command> r;
+  return r;
+}
+inline bool register_command(int order, AddCommand add) {
+  registry().push_back({order, std::move(add), nullptr, {}});
+  return true;
 }
 
 // The shipped default model and demo input (results/model/).

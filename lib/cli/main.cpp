@@ -1,6 +1,7 @@
 // cwm: the command-line oracle. Each subcommand lives in its own file (cli/cmd_*.cpp) and
 // registers itself here; every failure is one line on stderr and exit code 1 (2 for usage).
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <iostream>
 
 #include "cli/commands.hpp"
@@ -10,7 +11,8 @@ int main(int argc, char** argv) {
   CLI::App app{"cwm: the covariant geometric world model toolkit"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Expand all help");
-  std::vector<cwm::cli::Command> commands = cwm::cli::all_commands();
+  auto& commands = cwm::cli::registry();
+  std::sort(commands.begin(), commands.end(), [](const auto& a, const auto& b) { return a.order < b.order; });
   for (auto& c : commands) c.attach(app);
   try {
     app.parse(argc, argv);
