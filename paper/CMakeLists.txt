@@ -1,1 +1,37 @@
 # The paper is built by the `paper` target (pdflatex); it is not part of `all`.
+#
+#   cmake --build <build> --target paper
+#
+# runs cwm_paper_macros (results/*/summary.csv -> paper/generated/macros.tex, results/*/table_*.csv
+# -> paper/generated/table_*.tex), then pdflatex twice in <build>/paper with TEXINPUTS pointing at
+# paper/ (sections, generated/) and results/ (figures as <study>/<name>.png), and copies the PDF to
+# paper/cwm.pdf. It builds from an empty results/: missing figures and numbers show as notes.
+
+# The toolkit version that studies record in their CSV headers (studies/common/provenance.cpp).
+# It belongs with cwm_study_common's other definitions in studies/CMakeLists.txt; it is set
+# here until that file's owner moves it.
+target_compile_definitions(cwm_study_common PUBLIC CWM_VERSION="${PROJECT_VERSION}")
+
+add_executable(cwm_paper_macros tools/cwm_paper_macros.cpp)
+target_link_libraries(cwm_paper_macros PRIVATE cwm_study_common)
+
+find_program(CWM_PDFLATEX pdflatex)
+if(CWM_PDFLATEX)
+  set(CWM_PDFLATEX_RUN ${CMAKE_COMMAND} -DPDFLATEX=${CWM_PDFLATEX}
+      "-DTEXINPUTS=${CMAKE_CURRENT_SOURCE_DIR}:${CMAKE_SOURCE_DIR}/results:"
+      -DTEX=${CMAKE_CURRENT_SOURCE_DIR}/cwm.tex -P ${CMAKE_CURRENT_SOURCE_DIR}/run_pdflatex.cmake)
+  add_custom_target(paper
+    COMMAND cwm_paper_macros --results ${CMAKE_SOURCE_DIR}/results --out ${CMAKE_CURRENT_SOURCE_DIR}/generated
+    # Twice: the second pass resolves the table of contents and cross references.
+    COMMAND ${CWM_PDFLATEX_RUN}
+    COMMAND ${CWM_PDFLATEX_RUN}
+    COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_BINARY_DIR}/cwm.pdf ${CMAKE_CURRENT_SOURCE_DIR}/cwm.pdf
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+    COMMENT "Building paper/cwm.pdf (log: ${CMAKE_CURRENT_BINARY_DIR}/cwm.log)"
+    VERBATIM)
+  add_dependencies(paper cwm_paper_macros)
+else()
+  add_custom_target(paper
+    COMMAND ${CMAKE_COMMAND} -E echo "pdflatex not found: install texlive (scripts/install-deps.sh)"
+    COMMAND ${CMAKE_COMMAND} -E false)
+endif()

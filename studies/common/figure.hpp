@@ -1,0 +1,73 @@
+// Figures drawn from the study CSVs by gnuplot (through gnuplot-iostream). A figure is data, not
+// code: the title, two axes, a list of series (which CSV, which columns, which rows) and
+// optional reference slopes. render() writes <stem>.png (pngcairo, 900x600) and <stem>.svg.
+// gnuplot reads the CSV files itself by column name, so a figure always shows exactly the
+// committed numbers; series with a row filter read a filtered copy in a temporary directory.
+#pragma once
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace cwm::study {
+
+struct Axis {
+  std::string label;           // "step size h"
+  std::string unit;            // "" or e.g. "s"; drawn as "label [unit]"
+  bool log = false;
+  std::optional<double> min;   // unset: autoscale
+  std::optional<double> max;
+};
+
+enum class Style { lines, points, linespoints };
+
+struct Series {
+  std::filesystem::path csv;
+  std::string x;                 // column names in the CSV header
+  std::string y;
+  // Keep only rows whose column holds this value (text equality, or equal as numbers);
+  // every pair must match.
+  std::vector<std::pair<std::string, std::string>> where;
+  std::string y_error;           // optional column of symmetric error bars
+  std::string title;             // legend entry ("" = no entry)
+  Style style = Style::linespoints;
+};
+
+// The line y = y0 (x / x0)^slope over the x range of the data (dashed grey), the usual
+// "order 1 / order 2" guides of a convergence plot.
+struct ReferenceSlope {
+  double slope = 1;
+  double x0 = 1;
+  double y0 = 1;
+  std::string title;             // "" = "slope <slope>"
+};
+
+struct Figure {
+  std::string title;
+  Axis x;
+  Axis y;
+  std::vector<Series> series;
+  std::vector<ReferenceSlope> slopes;
+  std::string key = "top left";  // gnuplot `set key` placement
+};
+
+struct RenderedFigure {
+  std::filesystem::path png;
+  std::filesystem::path svg;
+};
+
+// Renders `figure` to <stem>.png and <stem>.svg (stem usually OutputDir::path("name")).
+// Throws cwm::InputError when a series names a missing column or selects no rows, and
+// std::runtime_error carrying gnuplot's messages when gnuplot exits non-zero.
+RenderedFigure render(const Figure& figure, const std::filesystem::path& stem);
+
+// The gnuplot script render() sends for one terminal (for tests and debugging); `data_files`
+// are the files gnuplot reads, one per series, and reference lines are inline data ('-').
+std::string gnuplot_script(const Figure& figure, const std::vector<std::filesystem::path>& data_files,
+                           const std::string& terminal, const std::filesystem::path& output);
+
+// Whether the installed gnuplot has the pngcairo terminal (render() falls back to `png`).
+bool gnuplot_has_pngcairo();
+
+}  // namespace cwm::study
