@@ -37,7 +37,7 @@ void expect_rejected(const json& j, const std::string& needle) {
   }
 }
 
-TEST(Config, EmptyObjectGivesDefaults) {
+TEST(ConfigParse, EmptyObjectGivesDefaults) {
   const ModelConfig c = parse_config(json::object());
   EXPECT_TRUE(same(c, ModelConfig{}));
   EXPECT_EQ(c.latent_dim, 16);
@@ -45,7 +45,7 @@ TEST(Config, EmptyObjectGivesDefaults) {
   EXPECT_TRUE(c.use_boris);
 }
 
-TEST(Config, ToJsonHasEveryFieldWithItsType) {
+TEST(ConfigParse, ToJsonHasEveryFieldWithItsType) {
   const json j = to_json(ModelConfig{});
   EXPECT_EQ(j.size(), 15u);
   for (const char* k : {"latent_dim", "action_dim", "num_charts", "d_model", "n_refine_steps"})
@@ -56,7 +56,7 @@ TEST(Config, ToJsonHasEveryFieldWithItsType) {
   for (const char* k : {"use_boris", "use_jump"}) EXPECT_TRUE(j.at(k).is_boolean()) << k;
 }
 
-TEST(Config, RoundTripsThroughJsonAndText) {
+TEST(ConfigParse, RoundTripsThroughJsonAndText) {
   ModelConfig c;
   c.latent_dim = 3;
   c.action_dim = 2;
@@ -80,7 +80,7 @@ TEST(Config, RoundTripsThroughJsonAndText) {
   EXPECT_EQ(to_json_text(c).find('\n'), std::string::npos);
 }
 
-TEST(Config, ParsesTheGoldenConfigString) {
+TEST(ConfigParse, ParsesTheGoldenConfigString) {
   const std::string text =
       R"({"latent_dim": 3, "action_dim": 2, "num_charts": 3, "d_model": 8, "dt": 0.05, "gamma_friction": 1.0,)"
       R"( "T_c": 0.1, "alpha_potential": 0.5, "beta_curl": 0.5, "gamma_risk": 0.01, "use_boris": true,)"
@@ -96,17 +96,17 @@ TEST(Config, ParsesTheGoldenConfigString) {
   EXPECT_EQ(c.min_length, 0.03);
 }
 
-TEST(Config, IntegerLiteralAcceptedForRealField) {
+TEST(ConfigParse, IntegerLiteralAcceptedForRealField) {
   EXPECT_EQ(parse_config(json{{"gamma_friction", 2}}).gamma_friction, 2.0);
   EXPECT_EQ(parse_config(json{{"T_c", 0}}).T_c, 0.0);
 }
 
-TEST(Config, RejectsUnknownKey) {
+TEST(ConfigParse, RejectsUnknownKey) {
   expect_message(json{{"foo", 1}}, "config: unknown key \"foo\"");
   expect_message(json{{"latent_dims", 3}}, "config: unknown key \"latent_dims\"");
 }
 
-TEST(Config, RejectsNonIntegerDimensions) {
+TEST(ConfigParse, RejectsNonIntegerDimensions) {
   expect_message(json{{"latent_dim", 3.5}}, "config: \"latent_dim\" must be an integer >= 1 (got 3.5)");
   expect_rejected(json{{"latent_dim", 3.0}}, "\"latent_dim\" must be an integer >= 1");
   expect_rejected(json{{"action_dim", "6"}}, "\"action_dim\" must be an integer >= 1");
@@ -114,7 +114,7 @@ TEST(Config, RejectsNonIntegerDimensions) {
   expect_rejected(json{{"d_model", nullptr}}, "\"d_model\" must be an integer >= 1");
 }
 
-TEST(Config, RejectsDimensionsBelowOne) {
+TEST(ConfigParse, RejectsDimensionsBelowOne) {
   expect_message(json{{"latent_dim", 0}}, "config: \"latent_dim\" must be an integer >= 1 (got 0)");
   expect_rejected(json{{"action_dim", -2}}, "\"action_dim\" must be an integer >= 1 (got -2)");
   expect_rejected(json{{"num_charts", 0}}, "\"num_charts\"");
@@ -122,20 +122,20 @@ TEST(Config, RejectsDimensionsBelowOne) {
   expect_rejected(json{{"n_refine_steps", 0}}, "\"n_refine_steps\" must be an integer >= 1");
 }
 
-TEST(Config, RejectsIntegersBeyondInt) {
+TEST(ConfigParse, RejectsIntegersBeyondInt) {
   expect_rejected(json{{"latent_dim", int64_t{1} << 40}}, "\"latent_dim\" must be an integer >= 1");
   expect_rejected(json{{"d_model", std::numeric_limits<uint64_t>::max()}}, "\"d_model\" must be an integer >= 1");
   expect_rejected(json{{"n_refine_steps", std::numeric_limits<int64_t>::min()}}, "\"n_refine_steps\"");
 }
 
-TEST(Config, RejectsOutOfRangeReals) {
+TEST(ConfigParse, RejectsOutOfRangeReals) {
   expect_message(json{{"dt", -0.01}}, "config: \"dt\" must be > 0 (got -0.01)");
   expect_message(json{{"dt", 0.0}}, "config: \"dt\" must be > 0 (got 0)");
   expect_message(json{{"T_c", -0.5}}, "config: \"T_c\" must be >= 0 (got -0.5)");
   expect_message(json{{"min_length", -1e-3}}, "config: \"min_length\" must be >= 0 (got -0.001)");
 }
 
-TEST(Config, RejectsNonNumbersAndNonFiniteNumbers) {
+TEST(ConfigParse, RejectsNonNumbersAndNonFiniteNumbers) {
   expect_message(json{{"dt", "0.1"}}, "config: \"dt\" must be a number (got \"0.1\")");
   expect_rejected(json{{"jump_beta", json::array({1})}}, "\"jump_beta\" must be a number");
   expect_message(json{{"gamma_risk", std::numeric_limits<double>::quiet_NaN()}},
@@ -144,17 +144,17 @@ TEST(Config, RejectsNonNumbersAndNonFiniteNumbers) {
                  "config: \"beta_curl\" must be finite (got inf)");
 }
 
-TEST(Config, RejectsNonBooleanFlags) {
+TEST(ConfigParse, RejectsNonBooleanFlags) {
   expect_message(json{{"use_boris", 1}}, "config: \"use_boris\" must be a boolean (got 1)");
   expect_rejected(json{{"use_jump", "true"}}, "\"use_jump\" must be a boolean");
 }
 
-TEST(Config, RejectsNonObjects) {
+TEST(ConfigParse, RejectsNonObjects) {
   expect_rejected(json::array({1, 2}), "config: must be a JSON object");
   expect_rejected(json(3), "config: must be a JSON object");
 }
 
-TEST(Config, TextErrorsNameTheSource) {
+TEST(ConfigParse, TextErrorsNameTheSource) {
   try {
     parse_config_text("{\"dt\": ", "run.json");
     ADD_FAILURE();

@@ -60,7 +60,7 @@ bool same_bits(const Tensor& a, const Tensor& b) {
 }
 
 // A fresh directory per test, removed afterwards.
-class TempDir : public ::testing::Test {
+class SafetensorsFiles : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
@@ -357,7 +357,7 @@ TEST(SafetensorsGolden, DefaultAndPlainConfigs) {
 
 // ---------------------------------------------------------------- corruption classes
 
-TEST_F(TempDir, RejectsUnreadableFiles) {
+TEST_F(SafetensorsFiles, RejectsUnreadableFiles) {
   EXPECT_THROW(read((dir_ / "does_not_exist.safetensors").string()), InputError);
   try {
     read(dir_.string());
@@ -489,7 +489,7 @@ TEST(SafetensorsCorrupt, EveryTruncationIsRejected) {
 
 // ---------------------------------------------------------------- atomic writes
 
-TEST_F(TempDir, WriteAtomicWritesCompleteFileAndLeavesNoTemporary) {
+TEST_F(SafetensorsFiles, WriteAtomicWritesCompleteFileAndLeavesNoTemporary) {
   const std::string path = (dir_ / "out.safetensors").string();
   write_atomic(path, sample_file());
   const File g = read(path);
@@ -505,7 +505,7 @@ TEST_F(TempDir, WriteAtomicWritesCompleteFileAndLeavesNoTemporary) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()), 1);
 }
 
-TEST_F(TempDir, WriteAtomicIntoMissingDirectoryLeavesNoFile) {
+TEST_F(SafetensorsFiles, WriteAtomicIntoMissingDirectoryLeavesNoFile) {
   const fs::path missing = dir_ / "no_such_dir";
   const std::string path = (missing / "out.safetensors").string();
   try {
@@ -520,7 +520,7 @@ TEST_F(TempDir, WriteAtomicIntoMissingDirectoryLeavesNoFile) {
   EXPECT_TRUE(fs::is_empty(dir_));
 }
 
-TEST_F(TempDir, WriteAtomicFailureKeepsTheOldFile) {
+TEST_F(SafetensorsFiles, WriteAtomicFailureKeepsTheOldFile) {
   const std::string path = (dir_ / "out.safetensors").string();
   write_atomic(path, sample_file());
   const auto before = fs::file_size(path);
@@ -538,7 +538,7 @@ TEST_F(TempDir, WriteAtomicFailureKeepsTheOldFile) {
   EXPECT_TRUE(fs::is_directory(dir_target / "child"));
 }
 
-TEST_F(TempDir, WriteFileAtomicText) {
+TEST_F(SafetensorsFiles, WriteFileAtomicText) {
   const std::string path = (dir_ / "note.txt").string();
   write_file_atomic(path, std::string_view("hello\n"));
   std::ifstream in(path);
