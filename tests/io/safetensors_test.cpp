@@ -188,6 +188,13 @@ TEST(Safetensors, SerializeRejectsInconsistentTensorsAndReservedName) {
   File g;
   g.tensors["__metadata__"] = Tensor::from_doubles(DType::F64, {1}, {1.0});
   EXPECT_THROW(serialize(g), InputError);
+  // Names and metadata must be valid UTF-8, or the header could not be read back.
+  File h;
+  h.tensors["bad\xff"] = Tensor::from_doubles(DType::F64, {1}, {1.0});
+  EXPECT_THROW(serialize(h), InputError);
+  File m;
+  m.metadata["note"] = "\xc0\xaf";
+  EXPECT_THROW(serialize(m), InputError);
 }
 
 TEST(Safetensors, FromDoublesRejectsUnrepresentableValues) {
