@@ -9,6 +9,7 @@ foreach(src ${CWM_TESTS})
     cwm_add_test(${name} ${src} LIBS cwm_integrators)
   endif()
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(${name} cwm)  # tests may run the CLI
 endforeach()
 
 file(GLOB CWM_BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)

@@ -1,0 +1,52 @@
+// cwm sample-inputs: a reproducible rollout input file (input.z0, input.actions, input.rw0) for a
+// configuration: points uniform in direction with radius uniform in [0, r_max), standard normal
+// actions, router weights softmax(2 xi). Every draw is Philox-seeded.
+#include "cli/commands.hpp"
+#include "integrators/noise.hpp"
+#include "model/model_io.hpp"
+
+namespace cwm::cli {
+namespace {
+
+std::function<int()> add_sample_inputs(CLI::App& app) {
+  struct Opts {
+    std::string config, weights, out;
+    int64_t B = 16, H = 8;
+    double r_max = 0.6;
+    uint64_t seed = 0;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* s = app.add_subcommand("sample-inputs", "Write a reproducible rollout input file");
+  s->add_option("--config", o->config, "model configuration JSON file");
+  s->add_option("--weights", o->weights, "take the configuration from this weights file instead");
+  s->add_option("--batch", o->B, "batch size B")->check(CLI::PositiveNumber);
+  s->add_option("--horizon", o->H, "horizon H")->check(CLI::PositiveNumber);
+  s->add_option("--radius", o->r_max, "largest start radius (< 1)")->check(CLI::Range(0.0, 0.999999));
+  s->add_option("--seed", o->seed, "seed");
+  s->add_option("--out", o->out, "output file")->required();
+  return [o] {
+    ModelConfig c;
+    if (!o->config.empty()) c = parse_config_text(read_text_file(o->config), o->config);
+    else c = config_from_metadata(io::read(o->weights.empty() ? default_weights_path() : o->weights), "weights");
+    const Index B = o->B, H = o->H, D = c.latent_dim, A = c.action_dim, K = c.num_charts;
+    PhiloxNoise<double> noise(o->seed);
+    Mat<double> z(B, D), a(B, H * A), r(B, K), u(B, 1);
+    noise.normal(z), noise.normal(a), noise.normal(r), noise.normal(u);
+    for (Index b = 0; b < B; ++b) {
+      const double radius = o->r_max * 0.5 * std::erfc(-u(b, 0) / std::sqrt(2.0));  // uniform in [0, r_max)
+      z.row(b) *= radius / std::max(z.row(b).norm(), 1e-12);
+    }
+    io::File f;
+    f.tensors["input.z0"] = io::from_matrix(z, {B, D});
+    f.tensors["input.actions"] = io::from_matrix(a, {B, H, A});
+    f.tensors["input.rw0"] = io::from_matrix(softmax_rows(Mat<double>(2.0 * r)), {B, K});
+    f.metadata["config"] = to_json_text(c);
+    f.metadata["seed"] = std::to_string(o->seed);
+    io::write_atomic(o->out, f);
+    return 0;
+  };
+}
+
+const bool registered = register_command(130, add_sample_inputs);
+}  // namespace
+}  // namespace cwm::cli
