@@ -155,9 +155,10 @@ bool gnuplot_has_pngcairo() {
 }
 
 std::string gnuplot_script(const Figure& fig, const std::vector<fs::path>& data_files,
-                           const std::string& terminal, const fs::path& output) {
-  if (data_files.size() != fig.series.size())
-    throw std::logic_error("gnuplot_script: one data file per series");
+                           const std::vector<std::string>& slope_formats, const std::string& terminal,
+                           const fs::path& output) {
+  if (data_files.size() != fig.series.size() || slope_formats.size() != fig.slopes.size())
+    throw std::logic_error("gnuplot_script: one data file per series and one format per slope");
   std::ostringstream g;
   g << "set encoding utf8\n"
     << "set datafile separator ','\n"
@@ -189,7 +190,7 @@ std::string gnuplot_script(const Figure& fig, const std::vector<fs::path>& data_
     g << (s.title.empty() ? std::string(" notitle") : " title " + gq(s.title));
   }
   for (size_t k = 0; k < fig.slopes.size(); ++k) {
-    g << ", \\\n     '-' using 1:2 with lines dt " << (k + 2) << " lw 1.2 lc rgb 'gray40' title "
+    g << ", \\\n     '-' binary " << slope_formats[k] << " using 1:2 with lines dt " << (k + 2) << " lw 1.2 lc rgb 'gray40' title "
       << gq(slope_title(fig.slopes[k]));
   }
   g << "\n";
@@ -222,9 +223,15 @@ RenderedFigure render(const Figure& fig, const fs::path& stem) {
     IgnoreSigpipe guard;
     // gnuplot-iostream drops pclose's status, so the shell records gnuplot's exit code.
     Gnuplot gp("gnuplot 2>" + shell_quote(err_file.string()) + "; echo $? >" + shell_quote(status_file.string()));
+    std::vector<std::vector<std::pair<double, double>>> slope_data;
+    std::vector<std::string> slope_formats;
+    for (const auto& s : fig.slopes) {
+      slope_data.push_back(slope_points(fig, s, lo, hi));
+      slope_formats.push_back(gp.binFmt1d(slope_data.back(), "record"));
+    }
     for (const auto& [terminal, file] : {std::pair{png_terminal, out.png}, std::pair{svg_terminal, out.svg}}) {
-      gp << gnuplot_script(fig, data_files, terminal, file);
-      for (const auto& s : fig.slopes) gp.send1d(slope_points(fig, s, lo, hi));
+      gp << gnuplot_script(fig, data_files, slope_formats, terminal, file);
+      for (const auto& d : slope_data) gp.sendBinary1d(d);
       gp << "set output\n";
     }
     gp << "exit\n";

@@ -62,10 +62,13 @@ struct RenderedFigure {
 // std::runtime_error carrying gnuplot's messages when gnuplot exits non-zero.
 RenderedFigure render(const Figure& figure, const std::filesystem::path& stem);
 
-// The gnuplot script render() sends for one terminal (for tests and debugging); `data_files`
-// are the files gnuplot reads, one per series, and reference lines are inline data ('-').
+// The gnuplot script render() sends for one terminal (for tests and debugging). `data_files`
+// are the files gnuplot reads, one per series; each reference slope is inline binary data
+// ('-' binary, so the CSV separator setting does not apply to it) whose gnuplot format clause
+// (gnuplot-iostream's binFmt1d, e.g. "format='%float64' record=2") is `slope_formats[k]`.
 std::string gnuplot_script(const Figure& figure, const std::vector<std::filesystem::path>& data_files,
-                           const std::string& terminal, const std::filesystem::path& output);
+                           const std::vector<std::string>& slope_formats, const std::string& terminal,
+                           const std::filesystem::path& output);
 
 // Whether the installed gnuplot has the pngcairo terminal (render() falls back to `png`).
 bool gnuplot_has_pngcairo();
