@@ -2,7 +2,8 @@
 // Bulirsch-Stoer extrapolation, both driven by integrate_adaptive from target to target so
 // that each target is hit exactly. integrate_adaptive has no step limit of its own; an
 // observer enforces kMaxSolverSteps. Odeint's own failures (a step size that cannot be found)
-// arrive as exceptions and are re-thrown as runtime_errors naming the solver.
+// arrive as exceptions and are re-thrown as runtime_errors naming the solver, as are a throwing
+// or non-finite right-hand side.
 #include "integrators/reference/solver_backends.hpp"
 #include "integrators/reference/solvers.hpp"
 
@@ -25,9 +26,10 @@ struct TooManySteps : std::runtime_error {
 template <class Stepper>
 BackendRun run_odeint(const BackendInput& in, Stepper stepper, const char* solver) {
   BackendRun run;
-  const auto system = [&](const State& x, State& dxdt, double /*t*/) {
+  const auto system = [&](const State& x, State& dxdt, double t) {
     dxdt.resize(x.size());
     in.model.rhs(x.data(), dxdt.data(), in.batch);
+    check_rhs_finite(dxdt.data(), Index(dxdt.size()), t);
     ++run.rhs_evals;
   };
   long observed = 0;

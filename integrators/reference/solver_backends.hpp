@@ -5,9 +5,20 @@
 #include "core/types.hpp"
 #include "integrators/reference/continuous_model.hpp"
 
+#include <cmath>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace cwm::reference::detail {
+
+// A right-hand side that is not finite is a failure, not a step to retry: a solver that cut
+// its step at a NaN would creep towards the first bad point until it ran out of steps.
+inline void check_rhs_finite(const double* dydt, Index n, double t) {
+  for (Index k = 0; k < n; ++k)
+    if (!std::isfinite(dydt[k]))
+      throw std::runtime_error("the right-hand side is not finite at t = " + std::to_string(t));
+}
 
 struct BackendRun {
   std::vector<Vec<double>> states;  // one per target

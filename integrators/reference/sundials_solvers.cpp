@@ -2,8 +2,12 @@
 //
 // Every SUNDIALS object is owned by a unique_ptr whose deleter is the library's destructor, so
 // an exception between creation and the end of the solve leaks nothing. The right-hand side is
-// called from C: an exception it throws is stored, reported to SUNDIALS as an unrecoverable
-// failure (-1) and re-thrown once the solver call has returned.
+// called from C: an exception it throws (or a non-finite result) is stored, reported to
+// SUNDIALS as a failure (-1) and re-thrown once the solver call has returned. The failure is
+// sticky: SUNDIALS treats some failures as recoverable (the fixed-point iteration of
+// cvode-adams turns them into a convergence failure and retries with a smaller step), and if
+// the retry succeeded the solver would creep towards the bad point step by step; when every
+// later call fails too, it gives up after a few step reductions.
 #include "integrators/reference/solver_backends.hpp"
 #include "integrators/reference/solvers.hpp"
 
@@ -30,13 +34,22 @@ namespace {
 struct RhsData {
   const ContinuousModel* model;
   Index batch;
-  std::exception_ptr error;
+  std::exception_ptr error;  // what the right-hand side threw
+  std::string message;       // SUNDIALS's own text for its last error
 };
 
-int sundials_rhs(realtype /*t*/, N_Vector y, N_Vector ydot, void* user_data) {
+// SUNDIALS reports errors through this handler instead of printing them; the text ("At t = ...,
+// mxstep steps taken before reaching tout") goes into the exception.
+void sundials_error(int error_code, const char* /*module*/, const char* /*function*/, char* msg, void* data) {
+  if (error_code < 0 && msg) static_cast<RhsData*>(data)->message = msg;
+}
+
+int sundials_rhs(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
   auto* d = static_cast<RhsData*>(user_data);
+  if (d->error) return -1;
   try {
     d->model->rhs(N_VGetArrayPointer(y), N_VGetArrayPointer(ydot), d->batch);
+    check_rhs_finite(N_VGetArrayPointer(ydot), Index(N_VGetLength_Serial(ydot)), t);
     return 0;
   } catch (...) {
     d->error = std::current_exception();
@@ -71,9 +84,11 @@ using MatrixPtr = std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixDelete
 using LinSolPtr = std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, LinSolDeleter>;
 using NonlinSolPtr = std::unique_ptr<std::remove_pointer_t<SUNNonlinearSolver>, NonlinSolDeleter>;
 
-// Turns a negative SUNDIALS return flag into a runtime_error naming the solver, the call and
-// the flag; `flag_name` is the package's XxxGetReturnFlagName (its result is malloc'ed).
-void check_flag(int flag, const char* solver, const char* call, char* (*flag_name)(long int)) {
+// Turns a negative SUNDIALS return flag into a runtime_error naming the solver, the call, the
+// flag and SUNDIALS's message; `flag_name` is the package's XxxGetReturnFlagName (its result is
+// malloc'ed).
+void check_flag(int flag, const char* solver, const char* call, char* (*flag_name)(long int),
+                const std::string& message = {}) {
   if (flag >= 0) return;
   std::string name = std::to_string(flag);
   if (flag_name) {
@@ -83,7 +98,8 @@ void check_flag(int flag, const char* solver, const char* call, char* (*flag_nam
       std::free(n);
     }
   }
-  throw std::runtime_error(std::string(solver) + ": " + call + " failed with " + name);
+  throw std::runtime_error(std::string(solver) + ": " + call + " failed with " + name +
+                           (message.empty() ? std::string() : " (" + message + ")"));
 }
 
 template <class P>
@@ -108,16 +124,27 @@ Vec<double> copy_out(N_Vector y) {
   return Eigen::Map<const Vec<double>>(N_VGetArrayPointer(y), Index(N_VGetLength_Serial(y)));
 }
 
-void rethrow_rhs_error(const RhsData& d) {
-  if (d.error) std::rethrow_exception(d.error);
+// Re-throws a stored right-hand-side failure: InputError as it is (the input was wrong), any
+// other exception as a runtime_error naming the solver.
+void rethrow_rhs_error(const RhsData& d, const char* solver) {
+  if (!d.error) return;
+  try {
+    std::rethrow_exception(d.error);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string(solver) + ": " + e.what());
+  }
 }
 
 }  // namespace
 
 BackendRun run_cvode(const BackendInput& in, CvodeMethod method) {
   const char* solver = method == CvodeMethod::adams ? "cvode-adams" : "cvode-bdf";
-  const auto check = [&](int flag, const char* call) { check_flag(flag, solver, call, CVodeGetReturnFlagName); };
-  RhsData data{&in.model, in.batch, nullptr};
+  RhsData data{&in.model, in.batch, nullptr, {}};
+  const auto check = [&](int flag, const char* call) {
+    check_flag(flag, solver, call, CVodeGetReturnFlagName, data.message);
+  };
 
   ContextPtr ctx = make_context(solver);
   VectorPtr y = make_vector(in.y0, ctx.get(), solver);
@@ -126,6 +153,7 @@ BackendRun run_cvode(const BackendInput& in, CvodeMethod method) {
   NonlinSolPtr NLS;
   std::unique_ptr<void, CvodeDeleter> mem(
       check_created(CVodeCreate(method == CvodeMethod::adams ? CV_ADAMS : CV_BDF, ctx.get()), solver, "CVODE"));
+  check(CVodeSetErrHandlerFn(mem.get(), sundials_error, &data), "CVodeSetErrHandlerFn");
   check(CVodeInit(mem.get(), sundials_rhs, 0.0, y.get()), "CVodeInit");
   check(CVodeSStolerances(mem.get(), in.rtol, in.atol), "CVodeSStolerances");
   check(CVodeSetUserData(mem.get(), &data), "CVodeSetUserData");
@@ -148,7 +176,7 @@ BackendRun run_cvode(const BackendInput& in, CvodeMethod method) {
   for (const double tout : in.targets) {
     check(CVodeSetStopTime(mem.get(), tout), "CVodeSetStopTime");
     const int flag = CVode(mem.get(), tout, y.get(), &t, CV_NORMAL);
-    rethrow_rhs_error(data);
+    rethrow_rhs_error(data, solver);
     check(flag, "CVode");
     run.states.push_back(copy_out(y.get()));
   }
@@ -163,13 +191,16 @@ BackendRun run_cvode(const BackendInput& in, CvodeMethod method) {
 
 BackendRun run_arkode_erk(const BackendInput& in) {
   const char* solver = "arkode-erk";
-  const auto check = [&](int flag, const char* call) { check_flag(flag, solver, call, ERKStepGetReturnFlagName); };
-  RhsData data{&in.model, in.batch, nullptr};
+  RhsData data{&in.model, in.batch, nullptr, {}};
+  const auto check = [&](int flag, const char* call) {
+    check_flag(flag, solver, call, ERKStepGetReturnFlagName, data.message);
+  };
 
   ContextPtr ctx = make_context(solver);
   VectorPtr y = make_vector(in.y0, ctx.get(), solver);
   std::unique_ptr<void, ErkDeleter> mem(
       check_created(ERKStepCreate(sundials_rhs, 0.0, y.get(), ctx.get()), solver, "ERKStep"));
+  check(ERKStepSetErrHandlerFn(mem.get(), sundials_error, &data), "ERKStepSetErrHandlerFn");
   check(ERKStepSStolerances(mem.get(), in.rtol, in.atol), "ERKStepSStolerances");
   check(ERKStepSetTableNum(mem.get(), ARKODE_FEHLBERG_13_7_8), "ERKStepSetTableNum");
   check(ERKStepSetUserData(mem.get(), &data), "ERKStepSetUserData");
@@ -180,7 +211,7 @@ BackendRun run_arkode_erk(const BackendInput& in) {
   for (const double tout : in.targets) {
     check(ERKStepSetStopTime(mem.get(), tout), "ERKStepSetStopTime");
     const int flag = ERKStepEvolve(mem.get(), tout, y.get(), &t, ARK_NORMAL);
-    rethrow_rhs_error(data);
+    rethrow_rhs_error(data, solver);
     check(flag, "ERKStepEvolve");
     run.states.push_back(copy_out(y.get()));
   }
