@@ -89,6 +89,8 @@ struct PreparedSeries {
   fs::path data_file;
   double x_min = std::numeric_limits<double>::infinity();
   double x_max = -std::numeric_limits<double>::infinity();
+  double y_min = std::numeric_limits<double>::infinity();
+  double y_max = -std::numeric_limits<double>::infinity();
 };
 
 // Checks a series against its CSV, writes the filtered copy when it has a filter, and finds
@@ -120,6 +122,8 @@ PreparedSeries prepare(const Figure& fig, const Series& s, size_t index, const f
     ++plottable;
     p.x_min = std::min(p.x_min, x);
     p.x_max = std::max(p.x_max, x);
+    p.y_min = std::min(p.y_min, y);
+    p.y_max = std::max(p.y_max, y);
   }
   if (plottable == 0)
     throw InputError("figure '" + fig.title + "' " + name + " selects no plottable rows of " + s.csv.string());
@@ -154,10 +158,9 @@ bool gnuplot_has_pngcairo() {
   return has;
 }
 
-std::string gnuplot_script(const Figure& fig, const std::vector<fs::path>& data_files,
-                           const std::vector<std::string>& slope_formats, const std::string& terminal,
+std::string gnuplot_script(const Figure& fig, const PlotInputs& in, const std::string& terminal,
                            const fs::path& output) {
-  if (data_files.size() != fig.series.size() || slope_formats.size() != fig.slopes.size())
+  if (in.data_files.size() != fig.series.size() || in.slope_formats.size() != fig.slopes.size())
     throw std::logic_error("gnuplot_script: one data file per series and one format per slope");
   std::ostringstream g;
   g << "set encoding utf8\n"
@@ -168,8 +171,10 @@ std::string gnuplot_script(const Figure& fig, const std::vector<fs::path>& data_
   if (!fig.title.empty()) g << "set title " << gq(fig.title) << " noenhanced\n";
   g << "set xlabel " << gq(axis_label(fig.x)) << " noenhanced\n"
     << "set ylabel " << gq(axis_label(fig.y)) << " noenhanced\n";
-  if (fig.x.log) g << "set logscale x\n";
-  if (fig.y.log) g << "set logscale y\n";
+  // Log axes spanning two decades or more get 10^k labels (gnuplot then ticks at powers of
+  // ten); narrower ones keep %g, which stays right when gnuplot picks ticks between powers.
+  if (fig.x.log) g << "set logscale x\nset format x " << (in.x_decades >= 2 ? "'10^{%L}'" : "'%g'") << "\n";
+  if (fig.y.log) g << "set logscale y\nset format y " << (in.y_decades >= 2 ? "'10^{%L}'" : "'%g'") << "\n";
   if (!range(fig.x).empty()) g << "set xrange " << range(fig.x) << "\n";
   if (!range(fig.y).empty()) g << "set yrange " << range(fig.y) << "\n";
   g << "set grid\n"
@@ -178,7 +183,7 @@ std::string gnuplot_script(const Figure& fig, const std::vector<fs::path>& data_
   for (size_t i = 0; i < fig.series.size(); ++i) {
     const Series& s = fig.series[i];
     if (i) g << ", \\\n     ";
-    g << gq(data_files[i].string()) << " using (column(\"" << s.x << "\")):(column(\"" << s.y << "\"))";
+    g << gq(in.data_files[i].string()) << " using (column(\"" << s.x << "\")):(column(\"" << s.y << "\"))";
     const bool err = !s.y_error.empty();
     if (err) g << ":(column(\"" << s.y_error << "\"))";
     switch (s.style) {
@@ -190,7 +195,7 @@ std::string gnuplot_script(const Figure& fig, const std::vector<fs::path>& data_
     g << (s.title.empty() ? std::string(" notitle") : " title " + gq(s.title));
   }
   for (size_t k = 0; k < fig.slopes.size(); ++k) {
-    g << ", \\\n     '-' binary " << slope_formats[k] << " using 1:2 with lines dt " << (k + 2) << " lw 1.2 lc rgb 'gray40' title "
+    g << ", \\\n     '-' binary " << in.slope_formats[k] << " using 1:2 with lines dt " << (k + 2) << " lw 1.2 lc rgb 'gray40' title "
       << gq(slope_title(fig.slopes[k]));
   }
   g << "\n";
@@ -200,14 +205,18 @@ std::string gnuplot_script(const Figure& fig, const std::vector<fs::path>& data_
 RenderedFigure render(const Figure& fig, const fs::path& stem) {
   if (fig.series.empty()) throw InputError("figure '" + fig.title + "' has no series");
   TempDir tmp;
-  std::vector<fs::path> data_files;
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  PlotInputs in;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo, y_lo = lo, y_hi = -lo;
   for (size_t i = 0; i < fig.series.size(); ++i) {
     const PreparedSeries p = prepare(fig, fig.series[i], i, tmp.path());
-    data_files.push_back(p.data_file);
+    in.data_files.push_back(p.data_file);
     lo = std::min(lo, p.x_min);
     hi = std::max(hi, p.x_max);
+    y_lo = std::min(y_lo, p.y_min);
+    y_hi = std::max(y_hi, p.y_max);
   }
+  if (fig.x.log) in.x_decades = std::log10(hi / lo);
+  if (fig.y.log) in.y_decades = std::log10(y_hi / y_lo);
   for (const auto& s : fig.slopes)
     if (!std::isfinite(s.slope) || !std::isfinite(s.x0) || !std::isfinite(s.y0) || (fig.x.log && s.x0 <= 0) ||
         (fig.y.log && s.y0 <= 0))
@@ -224,13 +233,12 @@ RenderedFigure render(const Figure& fig, const fs::path& stem) {
     // gnuplot-iostream drops pclose's status, so the shell records gnuplot's exit code.
     Gnuplot gp("gnuplot 2>" + shell_quote(err_file.string()) + "; echo $? >" + shell_quote(status_file.string()));
     std::vector<std::vector<std::pair<double, double>>> slope_data;
-    std::vector<std::string> slope_formats;
     for (const auto& s : fig.slopes) {
       slope_data.push_back(slope_points(fig, s, lo, hi));
-      slope_formats.push_back(gp.binFmt1d(slope_data.back(), "record"));
+      in.slope_formats.push_back(gp.binFmt1d(slope_data.back(), "record"));
     }
     for (const auto& [terminal, file] : {std::pair{png_terminal, out.png}, std::pair{svg_terminal, out.svg}}) {
-      gp << gnuplot_script(fig, data_files, slope_formats, terminal, file);
+      gp << gnuplot_script(fig, in, terminal, file);
       for (const auto& d : slope_data) gp.sendBinary1d(d);
       gp << "set output\n";
     }

@@ -62,12 +62,18 @@ struct RenderedFigure {
 // std::runtime_error carrying gnuplot's messages when gnuplot exits non-zero.
 RenderedFigure render(const Figure& figure, const std::filesystem::path& stem);
 
-// The gnuplot script render() sends for one terminal (for tests and debugging). `data_files`
-// are the files gnuplot reads, one per series; each reference slope is inline binary data
-// ('-' binary, so the CSV separator setting does not apply to it) whose gnuplot format clause
-// (gnuplot-iostream's binFmt1d, e.g. "format='%float64' record=2") is `slope_formats[k]`.
-std::string gnuplot_script(const Figure& figure, const std::vector<std::filesystem::path>& data_files,
-                           const std::vector<std::string>& slope_formats, const std::string& terminal,
+// What render() learns from the CSVs before it writes the gnuplot script.
+struct PlotInputs {
+  std::vector<std::filesystem::path> data_files;  // one per series: its CSV, or a filtered copy
+  // One per reference slope: the format clause of its inline binary data ('-' binary, so the
+  // CSV separator does not apply to it), gnuplot-iostream's binFmt1d, e.g. "format='%float64' record=2".
+  std::vector<std::string> slope_formats;
+  double x_decades = 0;  // log10(max/min) of the plotted data, for the log-axis tick labels
+  double y_decades = 0;
+};
+
+// The gnuplot script render() sends for one terminal (exposed for tests and debugging).
+std::string gnuplot_script(const Figure& figure, const PlotInputs& inputs, const std::string& terminal,
                            const std::filesystem::path& output);
 
 // Whether the installed gnuplot has the pngcairo terminal (render() falls back to `png`).

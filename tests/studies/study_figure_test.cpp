@@ -66,16 +66,16 @@ TEST(StudyFigure, ScriptReadsColumnsByName) {
   const fs::path csv = "/data/errors.csv";
   Figure f = convergence_figure(csv);
   f.series[0].where.clear();
-  const std::string s = gnuplot_script(f, {csv, "/tmp/filtered.csv"}, {"record=2 format='%float64'", "record=2"},
-                                       "svg", "/out/x.svg");
+  const PlotInputs in{{csv, "/tmp/filtered.csv"}, {"record=2 format='%float64'", "record=2"}, 3.0, 0.5};
+  const std::string s = gnuplot_script(f, in, "svg", "/out/x.svg");
   EXPECT_NE(s.find("set datafile separator ','"), std::string::npos) << s;
   EXPECT_NE(s.find("'/data/errors.csv' using (column(\"h\")):(column(\"error\")):(column(\"error_sd\")) with yerrorlines"),
             std::string::npos)
       << s;
   EXPECT_NE(s.find("'/tmp/filtered.csv' using (column(\"h\")):(column(\"error\")) with points"), std::string::npos) << s;
   EXPECT_NE(s.find("'-' binary record=2 format='%float64' using 1:2 with lines"), std::string::npos) << s;
-  EXPECT_NE(s.find("set logscale x"), std::string::npos);
-  EXPECT_NE(s.find("set logscale y"), std::string::npos);
+  EXPECT_NE(s.find("set logscale x\nset format x '10^{%L}'"), std::string::npos) << s;  // 3 decades
+  EXPECT_NE(s.find("set logscale y\nset format y '%g'"), std::string::npos) << s;       // half a decade
 }
 
 TEST(StudyFigure, MissingColumnsAndEmptySelectionsAreInputErrors) {
