@@ -18,6 +18,9 @@
 #include "integrators/noise.hpp"
 #include "losses/loss_config.hpp"
 #include "losses/loss_result.hpp"
+#include "losses/screened_poisson.hpp"
+#include "losses/terms.hpp"
+#include "model/rollout.hpp"
 #include "model/world_model.hpp"
 
 namespace cwm {
@@ -33,10 +36,72 @@ struct Phase2Batch {
   Index B() const { return z0.rows(); }
 };
 
+// Checks the batch against the configuration (shapes, chart indices, probe entries, permutation);
+// InputError with a one-line message otherwise.
+void validate_phase2_batch(const Phase2Batch& batch, const ModelConfig& c);
+
+// The screened-Poisson sample of a rollout: points, targets, probes (REFERENCE.md 6).
+template <class T>
+PoissonSample<T> poisson_sample(const RolloutOutput<T>& o, const Phase2Batch& batch, Index D, NoiseSource<T>& noise) {
+  const Mat<T> pts = loss::flatten_steps(o.z_trajectory, D);
+  const Mat<T> tgt = loss::flatten_steps(cast<T>(batch.z_targets), D);
+  std::vector<Index> keep;
+  const Index M = pts.rows();
+  if (M > kPoissonMaxPoints) {
+    std::vector<int64_t> perm;
+    if (batch.pde_perm) {
+      perm = *batch.pde_perm;
+    } else {
+      Mat<T> u(M, 1);
+      noise.normal(u);
+      perm = argsort_values(u);
+    }
+    keep.assign(perm.begin(), perm.begin() + kPoissonMaxPoints);
+  } else {
+    for (Index i = 0; i < M; ++i) keep.push_back(i);
+  }
+  PoissonSample<T> s;
+  const Index Mk = Index(keep.size());
+  s.points.resize(Mk, D), s.targets.resize(Mk, D);
+  for (Index i = 0; i < Mk; ++i) {
+    s.points.row(i) = detach(Mat<T>(pts.row(keep[size_t(i)])));
+    s.targets.row(i) = tgt.row(keep[size_t(i)]);
+  }
+  s.index = keep;
+  if (batch.pde_probes) {
+    for (const Mat<double>& r : *batch.pde_probes) s.probes.push_back(cast<T>(r));
+  } else {
+    for (int k = 0; k < kPoissonProbes; ++k) {
+      Mat<T> r(Mk, D);
+      noise.normal(r);
+      s.probes.push_back(rademacher_signs(r));
+    }
+  }
+  return s;
+}
+
 // The loss terms: geodesic, chart_transition, momentum_reg, energy_conservation, hodge,
 // screened_poisson, total. Templated so that ceres::Jet models give forward-mode derivatives.
 template <class T>
-LossValues<T> phase2_loss(const WorldModel<T>& m, const Phase2Batch& batch, const LossConfig& cfg, NoiseSource<T>& noise);
+LossValues<T> phase2_loss(const WorldModel<T>& m, const Phase2Batch& batch, const LossConfig& cfg, NoiseSource<T>& noise) {
+  const ModelConfig& c = m.config();
+  validate_phase2_batch(batch, c);
+  const Index D = c.latent_dim, K = c.num_charts;
+  const RolloutOutput<T> o = rollout(m, cast<T>(batch.z0), cast<T>(batch.actions), cast<T>(batch.rw0), noise);
+  LossValues<T> L;
+  L.terms["geodesic"] = loss::geodesic(o.z_trajectory, cast<T>(batch.z_targets), D);
+  L.terms["chart_transition"] = loss::cross_entropy(o.chart_logits, batch.chart_targets, K);
+  L.terms["momentum_reg"] = loss::momentum_reg(o.z_trajectory, o.momenta, D);
+  L.terms["energy_conservation"] = o.energy_var;
+  L.terms["hodge"] = loss::mean_square(o.hodge_harmonic_forces);
+  const PoissonSample<T> ps = poisson_sample(o, batch, D, noise);
+  L.terms["screened_poisson"] = screened_poisson(m, ps, poisson_router_weights(o.router_weights_final), cfg.wm_screening_kappa);
+  L.terms["total"] = T(cfg.w_geodesic) * L.terms["geodesic"] + T(cfg.w_chart_transition) * L.terms["chart_transition"] +
+                     T(cfg.w_momentum_reg) * L.terms["momentum_reg"] +
+                     T(cfg.w_energy_conservation) * L.terms["energy_conservation"] + T(cfg.w_hodge) * L.terms["hodge"] +
+                     T(cfg.w_screened_poisson) * L.terms["screened_poisson"];
+  return L;
+}
 
 // The loss and, when `grad` is non-null, d total / d weight for every trainable weight
 // (overwritten, not accumulated). Eval-mode spectral normalisation.

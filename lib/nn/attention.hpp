@@ -117,11 +117,12 @@ struct AttentionResult {
   Mat<T> out;      // heads side by side
 };
 
+// `basis_scores`, when given, receives G = phi(z) S [B, nb] (the reverse pass needs it).
 template <class T>
 AttentionResult<T> attend(const AttentionPlan<T>& P, const Mat<T>& z, const Mat<T>* a, const Mat<T>* rw,
-                          const Mat<T>* phi_precomputed = nullptr) {
+                          const Mat<T>* phi_precomputed = nullptr, Mat<T>* basis_scores = nullptr) {
   const Index B = z.rows(), A = P.A, K = P.K, n = A + K;
-  const Mat<T> G = (phi_precomputed ? *phi_precomputed : query_features(z)) * P.S;  // [B, nb]
+  Mat<T> G = (phi_precomputed ? *phi_precomputed : query_features(z)) * P.S;  // [B, nb]
   const Vec<T> lz = geom::conformal_factor(z);
   AttentionResult<T> R;
   R.weights.resize(B, n);
@@ -151,6 +152,7 @@ AttentionResult<T> attend(const AttentionPlan<T>& P, const Mat<T>& z, const Mat<
     for (Index k = 0; k < K; ++k) C(b, 2 * A + k) = R.weights(b, A + k) * (*rw)(b, k);
   }
   R.out = C * P.O;
+  if (basis_scores) *basis_scores = std::move(G);
   return R;
 }
 
