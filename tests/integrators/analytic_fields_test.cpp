@@ -109,6 +109,25 @@ TEST(AnalyticFields, CompileAndAgreeInFloat) {
   EXPECT_LE((cast<double>(vf.phi) - vd.phi).lpNorm<Eigen::Infinity>(), 1e-5);
 }
 
+// Specs work for every scalar type; a Jet field's values equal the double field's.
+TEST(AnalyticFields, SpecsBuildJetFields) {
+  using J = ceres::Jet<double, 3>;
+  const Mat<double> z = ball_points(4, 3, 6u);
+  const std::string spec = "hyperbolic-drive+double-well+multiplane-curl:s=2";
+  const auto fj = make_field<J>(spec, 3);
+  FieldValues<J> vj;
+  fj->evaluate(cast<J>(z), vj);
+  Mat<J> Fj;
+  fj->curl(cast<J>(z), Fj);
+  const FieldValues<double> vd = eval(*make_field<double>(spec, 3), z);
+  for (Index b = 0; b < z.rows(); ++b) {
+    EXPECT_EQ(vj.phi(b, 0).a, vd.phi(b, 0));
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(vj.force(b, k).a, vd.force(b, k));
+  }
+  EXPECT_EQ(Fj(0, 1).a, 2.0);
+  EXPECT_EQ(fj->name(), "hyperbolic-drive:alpha=0.5+double-well:a=1,b=0.5+multiplane-curl:s=2,planes=1");
+}
+
 TEST(AnalyticFields, ClosedFormValues) {
   Mat<double> z(1, 3);
   z << 0.3, -0.4, 0.0;  // |z| = 0.5
