@@ -2,6 +2,7 @@
 # One pdflatex pass in the current directory. pdflatex's chatter is kept out of the build log;
 # on failure the errors (file:line: lines and '!' lines) and the log's tail are printed.
 set(ENV{TEXINPUTS} "${TEXINPUTS}")
+set(ENV{max_print_line} 1000)  # unwrapped lines, so errors are matched whole
 execute_process(
   COMMAND ${PDFLATEX} -interaction=nonstopmode -halt-on-error -file-line-error ${TEX}
   OUTPUT_VARIABLE out ERROR_VARIABLE out RESULT_VARIABLE rc)
