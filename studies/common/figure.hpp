@@ -16,8 +16,8 @@ struct Axis {
   std::string label;           // "step size h"
   std::string unit;            // "" or e.g. "s"; drawn as "label [unit]"
   bool log = false;
-  std::optional<double> min;   // unset: autoscale
-  std::optional<double> max;
+  std::optional<double> min = std::nullopt;  // unset: autoscale
+  std::optional<double> max = std::nullopt;
 };
 
 enum class Style { lines, points, linespoints };
