@@ -7,14 +7,6 @@
 # paper/ (sections, generated/) and results/ (figures as <study>/<name>.png), and copies the PDF to
 # paper/cwm.pdf. It builds from an empty results/: missing figures and numbers show as notes.
 
-# Two settings of cwm_study_common that belong in studies/CMakeLists.txt and live here until
-# that file's owner moves them: the toolkit version the studies record in their CSV headers
-# (studies/common/provenance.cpp), and Boost.Filesystem, which gnuplot-iostream.h uses
-# unconditionally (its temporary-file helper) on top of Boost.Iostreams.
-find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
-target_compile_definitions(cwm_study_common PUBLIC CWM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(cwm_study_common PUBLIC Boost::filesystem)
-
 add_executable(cwm_paper_macros tools/cwm_paper_macros.cpp)
 target_link_libraries(cwm_paper_macros PRIVATE cwm_study_common)
 
