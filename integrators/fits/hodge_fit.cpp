@@ -6,6 +6,7 @@
 #include <ceres/normal_prior.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -34,41 +35,60 @@ namespace {
 
 double rms(const Mat<double>& m) { return std::sqrt(m.squaredNorm() / double(std::max<Index>(m.rows(), 1))); }
 
-// The residual of one sample, (f(z_i) - grad Phi_theta(z_i) - S_theta(z_i)) / sqrt(N), templated on
-// the coefficient scalar for DynamicAutoDiffCostFunction. The basis gradients at z_i do not depend
-// on theta, so they are computed once here in double; the Jets only carry d/dtheta, which is exact.
-class SampleResidual {
+// The basis gradients at one sample point, shared by the D residuals of that sample. They do not
+// depend on theta, so they are computed once, in double.
+struct SampleFeatures {
+  std::vector<double> f, gphi, gstream;  // [D], [phi_size x D], [curl_monomials x D]
+};
+
+// The stream-function blocks a component d depends on: block m is the pair containing d, with the
+// pair's other index and the sign of its contribution (S_i gets +g_j, S_j gets -g_i for pair i < j).
+struct CurlTerm {
+  int block;  // index into the curl parameter blocks (pair order of upper_triangle)
+  int other;
+  double sign;
+};
+
+// One residual, component d of sample i:
+//   (f_d(z_i) - sum_k a_k d_d phi_k(z_i) - sum_{pairs (d, j)} +-sum_k c_{q,k} d_j psi_k(z_i)) / sqrt(N),
+// templated on the coefficient scalar for DynamicAutoDiffCostFunction. Its parameter blocks are
+// the potential coefficients and only the D - 1 pair blocks containing d: S_d involves no other
+// pair, so each Jacobian row has phi_size + (D - 1) K nonzeros out of phi_size + D (D - 1) K / 2.
+class ComponentResidual {
  public:
-  SampleResidual(const HodgeBasis& basis, const double* z, const double* f, double scale)
-      : basis_(basis),
-        f_(f, f + basis.dim()),
-        gphi_(static_cast<size_t>(basis.phi_size() * basis.dim())),
-        gstream_(static_cast<size_t>(basis.curl_monomials() * basis.dim())),
-        scale_(scale) {
-    basis.features(z, gphi_.data(), gstream_.data());
-  }
+  ComponentResidual(std::shared_ptr<const SampleFeatures> s, int d, int D, Index phi_size, Index stream_size,
+                    std::vector<CurlTerm> terms, double scale)
+      : s_(std::move(s)), d_(d), D_(D), kp_(phi_size), kc_(stream_size), terms_(std::move(terms)), scale_(scale) {}
 
   template <class T>
   bool operator()(T const* const* params, T* r) const {
-    const bool has_phi = basis_.phi_size() > 0;
-    const T* a = has_phi ? params[0] : nullptr;
-    const T* c = basis_.curl_size() > 0 ? params[has_phi ? 1 : 0] : nullptr;
-    const size_t D = static_cast<size_t>(basis_.dim());
-    std::vector<T> g(D), s(D);
-    basis_.parts(gphi_.data(), gstream_.data(), a, c, g.data(), s.data());
-    for (size_t d = 0; d < D; ++d) r[d] = (T(f_[d]) - g[d] - s[d]) * scale_;
+    T acc = T(s_->f[static_cast<size_t>(d_)]);
+    size_t block = 0;
+    if (kp_ > 0) {
+      const T* a = params[block++];
+      for (Index k = 0; k < kp_; ++k) acc -= a[k] * s_->gphi[static_cast<size_t>(k * D_ + d_)];
+    }
+    for (const CurlTerm& t : terms_) {
+      const T* c = params[block++];
+      T sum = T(0);
+      for (Index k = 0; k < kc_; ++k) sum += c[k] * s_->gstream[static_cast<size_t>(k * D_ + t.other)];
+      acc -= t.sign * sum;
+    }
+    r[0] = acc * scale_;
     return true;
   }
 
  private:
-  const HodgeBasis& basis_;
-  std::vector<double> f_, gphi_, gstream_;
+  std::shared_ptr<const SampleFeatures> s_;
+  int d_, D_;
+  Index kp_, kc_;
+  std::vector<CurlTerm> terms_;
   double scale_;
 };
 
-// Derivatives per pass of the strided dynamic autodiff: the cost of one residual evaluation is
-// O(#coefficients) Jet operations whatever the stride, so a wide stride just means fewer passes.
-constexpr int kStride = 16;
+// Derivatives per pass of the strided dynamic autodiff: one residual costs O(#its coefficients)
+// Jet operations per pass, and there are #coefficients / stride passes.
+constexpr int kStride = 8;
 
 }  // namespace
 
@@ -85,17 +105,26 @@ HodgeFractions hodge_fractions(const HodgeBasis& basis, const Vec<double>& a, co
   return fr;
 }
 
-// Why these solvers: every residual depends on every coefficient, so the Jacobian is dense and
-// SPARSE_NORMAL_CHOLESKY / the Schur solvers (which need a block structure with eliminable
-// "point" blocks) would only add bookkeeping. Of the dense solvers, DENSE_QR factors the augmented
-// Jacobian itself and so works with its condition number kappa, while DENSE_NORMAL_CHOLESKY forms
-// J^T J (kappa^2) but costs about M P^2 + P^3/3 flops against 2 M P^2 for Householder QR. Monomial
-// bases become ill-conditioned as the degree grows, which happens in low dimension (where P is
-// small); large P arises in high dimension at low degree, where kappa is moderate and the ridge
-// bounds kappa^2 anyway. Hence QR up to a few hundred coefficients, normal equations beyond.
-ceres::LinearSolverType choose_linear_solver(Index residuals, Index parameters) {
-  (void)residuals;  // both costs are linear in M; only P decides
-  return parameters <= 600 ? ceres::DENSE_QR : ceres::DENSE_NORMAL_CHOLESKY;
+// Why these solvers. Every residual (sample i, component d) depends on all potential coefficients
+// and on the D - 1 stream-function pairs containing d, so the Jacobian has
+// nnz = phi_size + (D - 1) K of P = phi_size + D (D - 1) K / 2 entries per row (K stream monomials).
+//  - DENSE_QR factors the (augmented) Jacobian itself, so it works with its condition number
+//    kappa rather than kappa^2, at 2 M P^2 flops. Monomial bases grow ill-conditioned with the
+//    degree, which is reached in low dimension, where P is small: QR whenever P <= 600.
+//  - Beyond that, normal equations: DENSE_NORMAL_CHOLESKY forms J^T J in M P^2 flops; with
+//    SPARSE_NORMAL_CHOLESKY forming it costs M nnz^2 and the factorisation at most P^3 / 3. In high
+//    dimension with a curl part (D = 16, degree 1: nnz = 272 of P = 2057) the sparse product is
+//    ~50x cheaper, so SPARSE_NORMAL_CHOLESKY when nnz^2 < P^2 / 4 and a sparse library is built in.
+//    The ridge bounds the kappa^2 of the normal equations.
+//  - The Schur solvers need eliminable "point" blocks that touch few residuals; here every block
+//    touches a fixed fraction of all residuals, so they do not apply.
+ceres::LinearSolverType choose_linear_solver(Index parameters, Index nonzeros_per_row) {
+  if (parameters <= 600) return ceres::DENSE_QR;
+  const bool sparse_available = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ||
+                                ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE);
+  if (sparse_available && 4 * nonzeros_per_row * nonzeros_per_row < parameters * parameters)
+    return ceres::SPARSE_NORMAL_CHOLESKY;
+  return ceres::DENSE_NORMAL_CHOLESKY;
 }
 
 HodgeFitResult fit_hodge_samples(const Mat<double>& z, const Mat<double>& f, const HodgeBasis& basis,
@@ -120,30 +149,55 @@ HodgeFitResult fit_hodge_samples(const Mat<double>& z, const Mat<double>& f, con
 
   const auto t0 = std::chrono::steady_clock::now();
   ceres::Problem problem;
-  std::vector<double*> blocks;
-  std::vector<int> sizes;
-  if (basis.phi_size() > 0) blocks.push_back(res.phi_coef.data()), sizes.push_back(int(basis.phi_size()));
-  if (basis.curl_size() > 0) blocks.push_back(res.curl_coef.data()), sizes.push_back(int(basis.curl_size()));
+  const Index Kp = basis.phi_size(), Kc = basis.curl_monomials();
+  std::vector<double*> curl_blocks;  // one block of Kc coefficients per pair, pair-major in curl_coef
+  for (Index q = 0; Kc > 0 && q < basis.pairs(); ++q) curl_blocks.push_back(res.curl_coef.data() + q * Kc);
+  // For each component d, the pairs that contain it.
+  std::vector<std::vector<CurlTerm>> terms(static_cast<size_t>(D));
+  {
+    int q = 0;
+    for (int i = 0; i < D; ++i)
+      for (int j = i + 1; j < D; ++j, ++q)
+        if (Kc > 0) {
+          terms[static_cast<size_t>(i)].push_back({q, j, +1.0});
+          terms[static_cast<size_t>(j)].push_back({q, i, -1.0});
+        }
+  }
+  res.nonzeros_per_row = Kp + (Kc > 0 ? Index(D - 1) * Kc : 0);
   const double scale = 1.0 / std::sqrt(double(N));
   for (Index i = 0; i < N; ++i) {
-    const Vec<double> zi = z.row(i).transpose(), fi = f.row(i).transpose();
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<SampleResidual, kStride>(
-        new SampleResidual(basis, zi.data(), fi.data(), scale));
-    for (int s : sizes) cost->AddParameterBlock(s);
-    cost->SetNumResiduals(int(D));
-    problem.AddResidualBlock(cost, nullptr, blocks);
+    auto feat = std::make_shared<SampleFeatures>();
+    feat->f.assign(f.row(i).data(), f.row(i).data() + D);
+    feat->gphi.resize(static_cast<size_t>(Kp * D));
+    feat->gstream.resize(static_cast<size_t>(Kc * D));
+    const Vec<double> zi = z.row(i).transpose();
+    basis.features(zi.data(), feat->gphi.data(), feat->gstream.data());
+    for (int d = 0; d < D; ++d) {
+      const auto& td = terms[static_cast<size_t>(d)];
+      auto* cost = new ceres::DynamicAutoDiffCostFunction<ComponentResidual, kStride>(
+          new ComponentResidual(feat, d, int(D), Kp, Kc, td, scale));
+      std::vector<double*> blocks;
+      if (Kp > 0) blocks.push_back(res.phi_coef.data()), cost->AddParameterBlock(int(Kp));
+      for (const CurlTerm& t : td) blocks.push_back(curl_blocks[static_cast<size_t>(t.block)]), cost->AddParameterBlock(int(Kc));
+      cost->SetNumResiduals(1);
+      problem.AddResidualBlock(cost, nullptr, blocks);
+    }
   }
   // The ridge as a Gaussian prior |sqrt(ridge) theta|^2 on each block.
-  if (o.ridge > 0)
-    for (size_t k = 0; k < blocks.size(); ++k) {
-      const ceres::Matrix A = std::sqrt(o.ridge) * ceres::Matrix::Identity(sizes[k], sizes[k]);
-      problem.AddResidualBlock(new ceres::NormalPrior(A, ceres::Vector::Zero(sizes[k])), nullptr, blocks[k]);
+  if (o.ridge > 0) {
+    std::vector<std::pair<double*, Index>> all;
+    if (Kp > 0) all.emplace_back(res.phi_coef.data(), Kp);
+    for (double* c : curl_blocks) all.emplace_back(c, Kc);
+    for (const auto& [ptr, n] : all) {
+      const ceres::Matrix A = std::sqrt(o.ridge) * ceres::Matrix::Identity(n, n);
+      problem.AddResidualBlock(new ceres::NormalPrior(A, ceres::Vector::Zero(n)), nullptr, ptr);
     }
+  }
   res.seconds_features = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   ceres::Solver::Options opts;
   if (o.linear_solver == "auto") {
-    opts.linear_solver_type = choose_linear_solver(res.residuals, res.parameters);
+    opts.linear_solver_type = choose_linear_solver(res.parameters, res.nonzeros_per_row);
   } else if (!ceres::StringToLinearSolverType(o.linear_solver, &opts.linear_solver_type)) {
     throw InputError("Hodge fit: unknown Ceres linear solver '" + o.linear_solver + "'");
   }
@@ -153,12 +207,18 @@ HodgeFitResult fit_hodge_samples(const Mat<double>& z, const Mat<double>& f, con
   // negligible and the first step is the Gauss-Newton step, i.e. the least-squares solution.
   opts.initial_trust_region_radius = 1e12;
   opts.max_num_iterations = o.max_iterations;
-  opts.function_tolerance = 1e-15;
-  opts.gradient_tolerance = 1e-15;
+  // Stopping: Ceres' gradient test is absolute, and after the Gauss-Newton step only rounding is
+  // left of the gradient (~1e-12 of its start); an absolute 1e-15 would make LM try and reject
+  // rounding-sized steps until max_num_iterations, each one a full factorisation. The gradient
+  // scales like mean |f|^2 (coefficients multiply O(1) basis functions), hence this tolerance.
+  const double mean_f2 = f.squaredNorm() / double(N);
+  opts.function_tolerance = 1e-14;
+  opts.gradient_tolerance = 1e-11 * std::max(mean_f2, 1e-300);
   opts.parameter_tolerance = 1e-14;
   opts.num_threads = o.threads;
-  opts.logging_type = ceres::SILENT;
-  opts.minimizer_progress_to_stdout = false;
+  // CWM_CERES_PROGRESS=1 prints Ceres' per-iteration log (for diagnosing slow fits).
+  opts.minimizer_progress_to_stdout = std::getenv("CWM_CERES_PROGRESS") != nullptr;
+  opts.logging_type = opts.minimizer_progress_to_stdout ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(opts, &problem, &summary);
 

@@ -61,7 +61,7 @@ struct HodgeFitResult {
   Mat<double> z, f;            // the fit points and field values
   HodgeFractions fit, holdout; // on the fit points and on the held-out points
   // Cost of the fit.
-  Index residuals = 0, parameters = 0;
+  Index residuals = 0, parameters = 0, nonzeros_per_row = 0;  // Jacobian size and row sparsity
   std::string linear_solver;   // the Ceres solver used
   int iterations = 0;
   double seconds_total = 0, seconds_jacobian = 0, seconds_linear_solver = 0, seconds_features = 0;
@@ -74,8 +74,9 @@ struct HodgeFitResult {
 HodgeFractions hodge_fractions(const HodgeBasis& basis, const Vec<double>& a, const Vec<double>& c,
                                const Mat<double>& z, const Mat<double>& f);
 
-// The linear solver "auto" picks for a Jacobian of `residuals` x `parameters` (see hodge_fit.cpp).
-ceres::LinearSolverType choose_linear_solver(Index residuals, Index parameters);
+// The linear solver "auto" picks for a Jacobian with `parameters` columns and `nonzeros_per_row`
+// structural nonzeros in each row (see hodge_fit.cpp for the reasoning).
+ceres::LinearSolverType choose_linear_solver(Index parameters, Index nonzeros_per_row);
 
 // Fits at given points: z, f [N, D]. Fills every field of the result except `holdout`.
 HodgeFitResult fit_hodge_samples(const Mat<double>& z, const Mat<double>& f, const HodgeBasis& basis,
