@@ -38,7 +38,7 @@ void geodesic_vjp(const Mat<T>& z_pred, const Mat<T>& z_target, Index D, T seed,
   const Mat<T> zp = flatten_steps(z_pred, D), zt = flatten_steps(z_target, D);
   const Vec<T> dd = Vec<T>::Constant(zp.rows(), seed / T(double(zp.rows())));
   Mat<T> dzp = Mat<T>::Zero(zp.rows(), D);
-  geom::distance_vjp(zp, zt, dd, &dzp, nullptr);
+  geom::distance_vjp<T>(zp, zt, dd, &dzp, nullptr);
   dz_pred += unflatten_steps(dzp, z_pred.rows());
 }
 

@@ -1,0 +1,207 @@
+#include "grad/segment_tape.hpp"
+
+#include "geometry/poincare_backward.hpp"
+#include "integrators/substeps/drift.hpp"
+#include "integrators/substeps/kick.hpp"
+#include "integrators/substeps/rotation.hpp"
+#include "integrators/substeps/thermostat.hpp"
+
+namespace cwm::grad {
+
+StepConstants step_constants(const StepParams& p) {
+  if (p.rotation != RotationVariant::BorisReference || p.drift != DriftVariant::Seed || p.metric != Metric::Poincare)
+    throw InputError("gradients are implemented for the reference step only (boris-reference rotation, seed drift, Poincare metric)");
+  StepConstants k;
+  k.h = p.h, k.F_max = p.F_max, k.V_alg = p.V_alg, k.cf_max = p.cf_max, k.beta = p.beta_curl;
+  k.rotation = p.rotation_on;
+  k.ou = ou_coefficients(p.gamma, p.h, p.T_c);  // the O sub-step spans the whole step
+  if (p.c2_override) k.ou.c2 = *p.c2_override;
+  return k;
+}
+
+// The seed scheme "B/2 R B/2 A/2 O A/2 B/2", as Stepper runs it.
+Segment segment_forward(const ModelPlans& P, const StepConstants& k, const M& z0, const M& p0, const M& a, const M& rw,
+                        int n, NoiseSource<double>& noise) {
+  Segment seg;
+  seg.a = a, seg.rw = rw;
+  seg.evals.resize(size_t(n) + 1);
+  seg.steps.resize(size_t(n));
+  seg.p.reserve(size_t(n) + 1);
+  field_forward(P, z0, a, rw, k.F_max, seg.evals[0]);
+  seg.p.push_back(p0);
+  RecordingNoise rec(noise);
+  const double half = 0.5 * k.h;
+  for (int s = 0; s < n; ++s) {
+    const FieldEval& e0 = seg.evals[size_t(s)];
+    StepRecord& st = seg.steps[size_t(s)];
+    st.pm = seg.p.back();
+    kick(st.pm, e0.kick, half);
+    st.pr = st.pm;
+    if (k.rotation) {
+      curl_forward(P, e0, a, st.curl);
+      rotate(st.pr, e0.z, st.curl.F, k.h, k.beta, RotationVariant::BorisReference, Metric::Poincare);
+    }
+    const M f_sol = (st.pr - st.pm) / std::max(k.h, 1e-8);
+    st.hodge = hodge_decompose<double>(M(e0.force + f_sol), e0.force, f_sol);
+    st.p1 = st.pr;
+    kick(st.p1, e0.kick, half);
+    st.za = e0.z;
+    drift_seed(st.za, st.p1, half, k.V_alg, Metric::Poincare);
+    st.p2 = st.p1;
+    thermostat(st.p2, st.za, k.ou, k.cf_max, Metric::Poincare, rec);
+    st.xi = rec.last;
+    M z = st.za;
+    drift_seed(z, st.p2, half, k.V_alg, Metric::Poincare);
+    field_forward(P, z, a, rw, k.F_max, seg.evals[size_t(s) + 1]);
+    M p = st.p2;
+    kick(p, seg.evals[size_t(s) + 1].kick, half);
+    seg.p.push_back(std::move(p));
+  }
+  return seg;
+}
+
+namespace {
+void add_if(M& acc, const M& x) {
+  if (x.size()) acc += x;
+}
+}  // namespace
+
+void segment_backward(const ModelPlans& P, const StepConstants& k, const Segment& seg, const SegmentSeeds& seeds,
+                      PlanGrads& pg, M& dz0, M& dp0, M* drw) {
+  const size_t n = seg.n();
+  const Index B = seg.z(0).rows(), D = seg.z(0).cols();
+  const double half = 0.5 * k.h, hsol = std::max(k.h, 1e-8);
+  std::vector<FieldSeeds> fs(n + 1);
+  for (size_t s = 0; s <= n; ++s) {
+    fs[s].zero(B, D);
+    add_if(fs[s].dphi, seeds.dphi[s]);
+  }
+  M dz = M::Zero(B, D), dp = M::Zero(B, D);
+  add_if(dz, seeds.dz[n]);
+  add_if(dp, seeds.dp[n]);
+  for (size_t s = n; s-- > 0;) {
+    const StepRecord& st = seg.steps[s];
+    const FieldEval& e0 = seg.evals[s];
+    // p_{s+1} = p2 - h/2 kick(z_{s+1})
+    M dp2 = dp;
+    fs[s + 1].dkick -= half * dp;
+    // the field at z_{s+1} has all its cotangents now (this step's last kick, the next step's kicks, phi)
+    field_backward(P, seg.evals[s + 1], seg.a, seg.rw, k.F_max, fs[s + 1], pg, dz, drw);
+    // z_{s+1} = drift(za, p2)
+    M dza = M::Zero(B, D);
+    drift_seed_backward(st.za, st.p2, half, k.V_alg, dz, dza, dp2);
+    // p2 = c1 p1 + c2 c(za) xi
+    M dp1 = M::Zero(B, D);
+    thermostat_backward(st.za, st.xi, k.ou, k.cf_max, dp2, dp1, dza);
+    // za = drift(z_s, p1)
+    M dzs = M::Zero(B, D);
+    drift_seed_backward(e0.z, st.p1, half, k.V_alg, dza, dzs, dp1);
+    // p1 = pr - h/2 kick(z_s)
+    M dpr = dp1;
+    fs[s].dkick -= half * dp1;
+    M dpm = M::Zero(B, D);
+    // Hodge: harmonic = (force + f_sol) - force - f_sol. The two paths cancel exactly, as in autograd.
+    if (seeds.dharmonic[s].size()) {
+      const M& gh = seeds.dharmonic[s];
+      const M dtotal = gh, dcons = -gh, dsol = -gh;
+      fs[s].dforce += dtotal + dcons;
+      const M dfsol = dtotal + dsol;
+      dpr += dfsol / hsol;
+      dpm -= dfsol / hsol;
+    }
+    if (k.rotation) {
+      M dF = M::Zero(B, D * D);
+      boris_backward(e0.z, st.curl.F, st.pm, k.h, k.beta, dpr, dpm, dzs, dF);
+      curl_backward(P, e0, seg.a, st.curl, dF, pg, dzs);
+    } else {
+      dpm += dpr;
+    }
+    // pm = p_s - h/2 kick(z_s)
+    fs[s].dkick -= half * dpm;
+    dp = dpm;
+    add_if(dp, seeds.dp[s]);
+    dz = dzs;
+    add_if(dz, seeds.dz[s]);
+  }
+  field_backward(P, seg.evals[0], seg.a, seg.rw, k.F_max, fs[0], pg, dz, drw);
+  dz0 = std::move(dz);
+  dp0 = std::move(dp);
+}
+
+void drift_seed_backward(const M& z, const M& p, double tau, double V_alg, const M& g, M& dz, M& dp) {
+  const Index B = z.rows(), D = z.cols();
+  // Forward intermediates, as drift_seed computes them.
+  const V li2 = geom::lambda_inv_sq(z);
+  const M v = geom::scale_rows(li2, p);
+  const M w_pre = v - tau / 2.0 * geom::christoffel(z, v);
+  M w = w_pre;
+  if (V_alg > 0) squash_rows(w, V_alg);
+  const M u = tau * w;
+  const M ze = geom::exp_map(z, u);
+  M dze = M::Zero(B, D), du = M::Zero(B, D);
+  geom::project_to_ball_vjp(ze, g, dze);
+  geom::exp_map_vjp(z, u, dze, &dz, &du);
+  const M dw = tau * du;
+  M dw_pre = M::Zero(B, D);
+  if (V_alg > 0) geom::squash_rows_vjp(w_pre, V_alg, dw, dw_pre);
+  else dw_pre = dw;
+  M dv = dw_pre;
+  geom::christoffel_vjp(z, v, M(-tau / 2.0 * dw_pre), &dz, &dv);
+  dp += geom::scale_rows(li2, dv);
+  const V dli2 = geom::dots(dv, p);
+  geom::lambda_inv_sq_vjp(z, dli2, dz);
+}
+
+void boris_backward(const M& z, const M& F, const M& pm, double tau, double beta, const M& g, M& dpm, M& dz, M& dF) {
+  const Index B = pm.rows(), D = pm.cols();
+  const V li2 = geom::lambda_inv_sq(z);
+  const double kc = tau / 2.0 * beta;
+  V dli2(B);
+  for (Index b = 0; b < B; ++b) {
+    const double c = kc * li2(b);
+    const M Tm = rotation_generator(F, b, D, c);
+    const V pb = pm.row(b).transpose();
+    const V gb = g.row(b).transpose();
+    const double t2 = Tm.squaredNorm();
+    const double s = 2.0 / (1.0 + t2);
+    const V pp = pb + Tm * pb;
+    // out = pb + s T pp
+    V dpb = gb;
+    const double ds = gb.dot(Tm * pp);
+    M dT = s * gb * pp.transpose();
+    const V dpp = s * Tm.transpose() * gb;
+    // pp = pb + T pb
+    dpb += dpp + Tm.transpose() * dpp;
+    dT += dpp * pb.transpose();
+    // s = 2 / (1 + |T|^2)
+    dT += (ds * -2.0 / ((1.0 + t2) * (1.0 + t2))) * 2.0 * Tm;
+    // T = c F_b
+    double dc = 0;
+    for (Index i = 0; i < D; ++i)
+      for (Index j = 0; j < D; ++j) {
+        dF(b, i * D + j) += c * dT(i, j);
+        dc += dT(i, j) * F(b, i * D + j);
+      }
+    dli2(b) = kc * dc;
+    dpm.row(b) += dpb.transpose();
+  }
+  geom::lambda_inv_sq_vjp(z, dli2, dz);
+}
+
+void thermostat_backward(const M& z, const M& xi, OUCoefficients ou, double cf_max, const M& g, M& dp1, M& dz) {
+  dp1 += ou.c1 * g;
+  if (ou.c2 == 0) return;
+  const V cf = geom::conformal_factor(z);
+  V dl(z.rows());
+  for (Index b = 0; b < z.rows(); ++b) {
+    double d = ou.c2 * xi.row(b).dot(g.row(b));
+    if (cf_max > 0) {
+      const double t = std::tanh(cf(b) / cf_max);
+      d *= 1.0 - t * t;
+    }
+    dl(b) = d;
+  }
+  geom::conformal_factor_vjp(z, dl, dz);
+}
+
+}  // namespace cwm::grad

@@ -1,0 +1,83 @@
+// n BAOAB steps of the reference scheme at a fixed context (action a, chart weights rw), taped,
+// and their reverse pass. This is the rollout's inner loop over the sub-steps of one horizon
+// step and the whole of the supervised integration.
+//
+// The forward calls the integrator library's own sub-step functions (kick, rotate, drift_seed,
+// thermostat) and evaluates the field through the same plans as WorldModel, so its values are
+// those of Stepper with seed_scheme() bit for bit; the reverse pass recomputes each sub-step's
+// intermediates from the inputs kept here. Only the reference variants are supported (seed
+// scheme, BorisReference rotation, seed drift, Poincare metric).
+#pragma once
+#include <vector>
+
+#include "grad/model_tape.hpp"
+#include "integrators/noise.hpp"
+#include "integrators/stepper.hpp"
+
+namespace cwm::grad {
+
+// The step constants of a StepParams (InputError for variants other than the reference's).
+struct StepConstants {
+  double h = 0, F_max = 0, V_alg = 0, cf_max = 0, beta = 0;
+  bool rotation = false;
+  OUCoefficients ou;
+};
+StepConstants step_constants(const StepParams& p);
+
+// A noise source that remembers its last draw (the thermostat's reverse pass needs xi).
+class RecordingNoise final : public NoiseSource<double> {
+ public:
+  explicit RecordingNoise(NoiseSource<double>& inner) : inner_(inner) {}
+  void normal(M& xi) override {
+    inner_.normal(xi);
+    last = xi;
+  }
+  M last;
+
+ private:
+  NoiseSource<double>& inner_;
+};
+
+struct StepRecord {
+  M pm, pr, p1, za, p2, xi;  // p after the first kick, the rotation, the second kick; z after the first
+                             // drift; p after the thermostat; the thermostat's draw
+  CurlEval curl;
+  HodgeDiagnostics<double> hodge;
+};
+
+struct Segment {
+  M a, rw;
+  std::vector<FieldEval> evals;   // n + 1: the field at z_0 .. z_n (evals[s].z = z_s)
+  std::vector<StepRecord> steps;  // n
+  std::vector<M> p;               // n + 1 momenta p_0 .. p_n
+  const M& z(size_t s) const { return evals[s].z; }
+  const M& phi(size_t s) const { return evals[s].phi; }  // phi after step s-1 (s >= 1): the step's return value
+  size_t n() const { return steps.size(); }
+};
+
+Segment segment_forward(const ModelPlans& P, const StepConstants& k, const M& z0, const M& p0, const M& a, const M& rw,
+                        int n, NoiseSource<double>& noise);
+
+// Cotangents of the segment's states and diagnostics. dz, dp, dphi have n + 1 entries (state s);
+// dharmonic has n entries (empty matrices: no cotangent). Unused entries may be empty.
+struct SegmentSeeds {
+  std::vector<M> dz, dp, dphi, dharmonic;
+  void resize(size_t n) {
+    dz.assign(n + 1, M()), dp.assign(n + 1, M()), dphi.assign(n + 1, M()), dharmonic.assign(n, M());
+  }
+};
+
+// Cotangents of the initial state (dz0, dp0, overwritten) and of rw (accumulated when drw is
+// non-null); plan cotangents accumulated into pg.
+void segment_backward(const ModelPlans& P, const StepConstants& k, const Segment& seg, const SegmentSeeds& seeds,
+                      PlanGrads& pg, M& dz0, M& dp0, M* drw);
+
+// The sub-steps' reverse passes (exposed for the tests).
+// drift_seed over tau from (z, p): dz, dp += J^T g.
+void drift_seed_backward(const M& z, const M& p, double tau, double V_alg, const M& g, M& dz, M& dp);
+// BorisReference rotation of pm at z with curl F over tau: dpm, dz, dF += J^T g.
+void boris_backward(const M& z, const M& F, const M& pm, double tau, double beta, const M& g, M& dpm, M& dz, M& dF);
+// Thermostat p2 = c1 p1 + c2 c(z) xi: dp1, dz += J^T g.
+void thermostat_backward(const M& z, const M& xi, OUCoefficients ou, double cf_max, const M& g, M& dp1, M& dz);
+
+}  // namespace cwm::grad
