@@ -2,11 +2,17 @@
 //
 // The stepper caches the field's values at the current positions: a kick at an unchanged position
 // reuses its evaluation (the reference evaluates twice at the same z; the results are identical),
-// so the seed scheme costs one field evaluation per step plus one curl. Any change to z, to the
-// field's context (chart weights, action) or to the batch made outside the stepper must be
-// followed by invalidate().
+// so the seed scheme costs one field evaluation per step plus one curl, and so does every preset
+// whose last momentum sub-steps meet the first ones of the next step at the same z. The cache
+// survives between steps. Any change to z, to the field's context (chart weights, action) or to
+// the batch made outside the stepper must be followed by invalidate().
+//
+// The sub-step variants and the metric are StepParams members; StepParams{} with seed_scheme()
+// is the reference's step; apply_variants() in schemes/presets.hpp sets them from a preset's
+// defaults.
 #pragma once
 #include <optional>
+#include <stdexcept>
 
 #include "integrators/fields/field.hpp"
 #include "integrators/noise.hpp"
@@ -29,8 +35,12 @@ struct StepParams {
   bool rotation_on = true;
   RotationVariant rotation = RotationVariant::BorisReference;
   DriftVariant drift = DriftVariant::Seed;
+  KickVariant kick = KickVariant::Squashed;  // squashed: psi_Fmax when F_max > 0; plain: never
   Metric metric = Metric::Poincare;
+  MetricFactors factors = MetricFactors::Reference;  // see substeps/metric.hpp
   std::optional<double> c2_override;  // the supervised integration runs with c2 = 0
+
+  Geometry geometry() const { return {metric, factors}; }
 };
 
 // The reference's CFL constants (REFERENCE.md 4) from min_length l, step h, friction, T_c, D.
@@ -70,15 +80,33 @@ HodgeDiagnostics<T> hodge_decompose(const Mat<T>& total, const Mat<T>& cons, con
 template <class T>
 class Stepper {
  public:
-  Stepper(Scheme scheme, StepParams params) : scheme_(std::move(scheme)), par_(params) {}
+  Stepper(Scheme scheme, StepParams params) : scheme_(std::move(scheme)), par_(params) {
+    for (const SubStep& st : scheme_.steps)
+      if (st.op != 'A' && st.op != 'B' && st.op != 'O' && st.op != 'R')
+        throw std::invalid_argument(std::string("unknown sub-step '") + st.op + "'");
+  }
 
   const Scheme& scheme() const { return scheme_; }
   const StepParams& params() const { return par_; }
   void invalidate() { values_valid_ = curl_valid_ = false; }
 
-  // One step. Returns phi [B, 1] at the final positions; fills `hodge` if given.
+  // Field evaluations so far (force/control/phi, and curl), for cost accounting.
+  long force_evaluations() const { return force_evals_; }
+  long curl_evaluations() const { return curl_evals_; }
+
+  // One step. Returns phi [B, 1] at the final positions; fills `hodge` at every R sub-step if
+  // given (so it holds the last rotation's diagnostics).
   Mat<T> step(Mat<T>& z, Mat<T>& p, const Field<T>& field, NoiseSource<T>& noise, HodgeDiagnostics<T>* hodge = nullptr) {
+    advance(z, p, field, noise, hodge);
+    ensure_values(z, field);
+    return values_.phi;
+  }
+
+  // One step without phi at the end: for schemes that end with a drift (ABOBA) this saves the
+  // field evaluation that step() needs for phi.
+  void advance(Mat<T>& z, Mat<T>& p, const Field<T>& field, NoiseSource<T>& noise, HodgeDiagnostics<T>* hodge = nullptr) {
     const double h = par_.h;
+    const Geometry g = par_.geometry();
     for (const SubStep& s : scheme_.steps) {
       const double tau = s.fraction * h;
       switch (s.op) {
@@ -87,34 +115,32 @@ class Stepper {
           kick(p, kick_, tau);
           break;
         case 'R': {
-          const Mat<T> p_minus = p;
+          if (hodge) p_minus_ = p;
           if (par_.rotation_on && field.has_curl()) {
             ensure_curl(z, field);
-            rotate(p, z, curl_, tau, par_.beta_curl, par_.rotation, par_.metric);
+            rotate(p, z, curl_, tau, par_.beta_curl, par_.rotation, g);
           }
           if (hodge) {
             ensure_values(z, field);
-            const Mat<T> f_sol = (p - p_minus) / T(std::max(tau, 1e-8));
+            const Mat<T> f_sol = (p - p_minus_) / T(std::max(tau, 1e-8));
             *hodge = hodge_decompose<T>(Mat<T>(values_.force + f_sol), values_.force, f_sol);
           }
           break;
         }
         case 'A':
-          drift(z, p, tau, par_.drift, par_.V_alg, par_.metric);
+          drift(z, p, tau, par_.drift, par_.V_alg, g);
           invalidate();
           break;
         case 'O': {
           OUCoefficients c = ou_coefficients(par_.gamma, tau, par_.T_c);
           if (par_.c2_override) c.c2 = *par_.c2_override;
-          thermostat(p, z, c, par_.cf_max, par_.metric, noise);
+          thermostat(p, z, c, par_.cf_max, g, noise, xi_);
           break;
         }
         default:
           throw std::invalid_argument(std::string("unknown sub-step '") + s.op + "'");
       }
     }
-    ensure_values(z, field);
-    return values_.phi;
   }
 
   // The field's values at the current z (evaluating if the cache is stale).
@@ -127,20 +153,23 @@ class Stepper {
   void ensure_values(const Mat<T>& z, const Field<T>& field) {
     if (values_valid_) return;
     field.evaluate(z, values_);
-    kick_ = net_kick(values_, par_.F_max);
+    kick_ = net_kick(values_, par_.F_max, par_.kick);
     values_valid_ = true;
+    ++force_evals_;
   }
   void ensure_curl(const Mat<T>& z, const Field<T>& field) {
     if (curl_valid_) return;
     field.curl(z, curl_);
     curl_valid_ = true;
+    ++curl_evals_;
   }
 
   Scheme scheme_;
   StepParams par_;
   FieldValues<T> values_;
-  Mat<T> kick_, curl_;
+  Mat<T> kick_, curl_, p_minus_, xi_;
   bool values_valid_ = false, curl_valid_ = false;
+  long force_evals_ = 0, curl_evals_ = 0;
 };
 
 }  // namespace cwm

@@ -6,8 +6,18 @@
 //   cayley           (I - T)^-1 (I + T) p: orthogonal for every antisymmetric T
 //   exp              exp(2T) p: the exact flow (for a field frozen over the sub-step)
 //   naive            p + 2 T p: first order, grows |p|
+//
+// Why the classic Boris factor is exact only in one plane: for T acting in a single plane with
+// angle parameter t (T^2 = -t^2 on the plane, sum T_ij^2 = 2 t^2) the map is
+// p -> p + s T p + s T^2 p, whose norm is kept iff s = 2 / (1 + t^2): the classic factor. With
+// several planes of different t_k no single scalar s is right for all of them; the Cayley map is
+// the matrix version of the same rational function and is exact for every T.
+//
+// The inner loop works on one row at a time in buffers allocated once per call.
 #pragma once
+#include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "integrators/substeps/metric.hpp"
@@ -19,50 +29,59 @@ enum class RotationVariant { BorisReference, Boris, Cayley, Exp, Naive };
 // T for row b: (tau/2) beta lambda^-2 F_b as a D x D matrix.
 template <class T>
 Mat<T> rotation_generator(const Mat<T>& F, Index b, Index D, T scale) {
-  Mat<T> Tm(D, D);
-  for (Index i = 0; i < D; ++i)
-    for (Index j = 0; j < D; ++j) Tm(i, j) = scale * F(b, i * D + j);
-  return Tm;
+  return scale * Eigen::Map<const Mat<T>>(F.row(b).data(), D, D);
 }
 
 // Rotates p in place. F is the curl [B, D*D] before the coupling beta.
 template <class T>
 void rotate(Mat<T>& p, const Mat<T>& z, const Mat<T>& F, double tau, double beta, RotationVariant variant,
-            Metric metric) {
+            Geometry g) {
   const Index B = p.rows(), D = p.cols();
-  const Vec<T> li2 = inverse_metric_factor(z, metric);
+  if (F.rows() != B || F.cols() != D * D)
+    throw std::invalid_argument("rotate: the curl has shape [" + std::to_string(F.rows()) + ", " +
+                                std::to_string(F.cols()) + "], expected [" + std::to_string(B) + ", " +
+                                std::to_string(D * D) + "]");
+  const T coupling = T(tau / 2.0 * beta);
+  Mat<T> Tm(D, D), A(D, D);
+  Vec<T> pb(D), q(D), r(D);
+  Eigen::PartialPivLU<Mat<T>> lu(D);
   for (Index b = 0; b < B; ++b) {
-    const Mat<T> Tm = rotation_generator(F, b, D, T(tau / 2.0 * beta) * li2(b));
-    const Vec<T> pb = p.row(b).transpose();
-    Vec<T> out;
+    Tm = (coupling * inverse_metric_at(T(z.row(b).squaredNorm()), g)) * Eigen::Map<const Mat<T>>(F.row(b).data(), D, D);
+    pb = p.row(b).transpose();
     switch (variant) {
       case RotationVariant::BorisReference:
       case RotationVariant::Boris: {
         const T t2 = Tm.squaredNorm();
         const T s = variant == RotationVariant::BorisReference ? T(2) / (T(1) + t2) : T(2) / (T(1) + T(0.5) * t2);
-        const Vec<T> pp = pb + Tm * pb;
-        out = pb + s * (Tm * pp);
+        q.noalias() = Tm * pb;
+        q += pb;  // p' = p + T p
+        r.noalias() = Tm * q;
+        p.row(b) = (pb + s * r).transpose();
         break;
       }
       case RotationVariant::Cayley: {
-        const Mat<T> I = Mat<T>::Identity(D, D);
-        out = (I - Tm).partialPivLu().solve(Vec<T>((I + Tm) * pb));
+        // (I - T)^-1 (I + T) p = 2 (I - T)^-1 p - p: one solve, no product with I + T.
+        A = -Tm;
+        A.diagonal().array() += T(1);
+        lu.compute(A);
+        q = lu.solve(pb);
+        p.row(b) = (T(2) * q - pb).transpose();
         break;
       }
       case RotationVariant::Exp: {
         if constexpr (std::is_floating_point_v<T>) {
-          const Mat<T> twoT = T(2) * Tm;
-          out = twoT.exp() * pb;
+          A = T(2) * Tm;
+          p.row(b) = (A.exp() * pb).transpose();
         } else {
           throw std::invalid_argument("rotation 'exp' is available for float and double only");
         }
         break;
       }
       case RotationVariant::Naive:
-        out = pb + T(2) * (Tm * pb);
+        q.noalias() = Tm * pb;
+        p.row(b) = (pb + T(2) * q).transpose();
         break;
     }
-    p.row(b) = out.transpose();
   }
 }
 

@@ -6,8 +6,11 @@ namespace cwm {
 
 template <class T>
 void squash_rows(Mat<T>& y, double X) {
-  const Vec<T> n = geom::norms(y);
-  for (Index b = 0; b < y.rows(); ++b) y.row(b) = (T(X) / (T(X) + n(b))) * y.row(b);
+  for (Index b = 0; b < y.rows(); ++b) {
+    using std::sqrt;
+    const T n = sqrt(T(y.row(b).squaredNorm()));
+    y.row(b) = (T(X) / (T(X) + n)) * y.row(b);
+  }
 }
 
 }  // namespace cwm
