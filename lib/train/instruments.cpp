@@ -1,0 +1,31 @@
+#include "train/instruments.hpp"
+
+#include "losses/terms.hpp"
+#include "model/rollout.hpp"
+
+namespace cwm::train {
+
+std::vector<std::pair<std::string, double>> Instruments::named() const {
+  return {{"geodesic", geodesic},     {"geo_miss", geo_miss},     {"chart_accuracy", chart_accuracy},
+          {"energy_var", energy_var}, {"hodge_cons", hodge_cons}, {"hodge_sol", hodge_sol},
+          {"hodge_harm", hodge_harm}, {"mean_momentum", mean_momentum}};
+}
+
+Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise) {
+  validate_phase2_batch(batch, m.config());
+  const Index D = m.config().latent_dim, K = m.config().num_charts;
+  const RolloutOutput<double> o = rollout(m, batch.z0, batch.actions, batch.rw0, noise);
+  const Index B = o.B, H = o.H;
+  Instruments r;
+  r.geodesic = loss::geodesic(o.z_trajectory, batch.z_targets, D);
+  r.geo_miss = geom::distance(Mat<double>(o.z_trajectory.rightCols(D)), Mat<double>(batch.z_targets.rightCols(D))).mean();
+  r.chart_accuracy = loss::accuracy(o.chart_logits, batch.chart_targets, K);
+  r.energy_var = o.energy_var;
+  r.hodge_cons = o.hodge_conservative_ratio.mean();
+  r.hodge_sol = o.hodge_solenoidal_ratio.mean();
+  r.hodge_harm = o.hodge_harmonic_ratio.mean();
+  r.mean_momentum = geom::norms(loss::flatten_steps(o.momenta, D)).sum() / double(B * H);
+  return r;
+}
+
+}  // namespace cwm::train

@@ -1,0 +1,30 @@
+// The design's instruments (§9) of a world model on a batch of sequences, from one forward
+// rollout with jumps off (Phase 2): how far the rollout lands from the data, whether the chart
+// predictor picks the next chart, how well energy is conserved, how the force splits (Hodge
+// ratios) and how large the momenta are. The trainer evaluates them after every epoch on a fixed
+// subset with a fixed noise seed, so that epochs are comparable.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "integrators/noise.hpp"
+#include "losses/phase2.hpp"
+#include "model/world_model.hpp"
+
+namespace cwm::train {
+
+struct Instruments {
+  double geodesic = 0;        // mean d(z_pred, z_target) over B x H
+  double geo_miss = 0;        // mean d at the last horizon step
+  double chart_accuracy = 0;  // fraction of (b, t) where argmax chart_logits = the target chart
+  double energy_var = 0;      // the rollout's sub-step energy variance
+  double hodge_cons = 0, hodge_sol = 0, hodge_harm = 0;  // mean Hodge ratios over B x H
+  double mean_momentum = 0;   // mean |p| over B x H
+
+  // (name, value) in CSV column order.
+  std::vector<std::pair<std::string, double>> named() const;
+};
+
+Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise);
+
+}  // namespace cwm::train
