@@ -119,8 +119,12 @@ IdentifyResult identify(const Trajectories& data, const IdentifyOptions& o) {
 
   res.std_error.fill(std::numeric_limits<double>::quiet_NaN());
   ceres::Covariance::Options copts;
-  copts.algorithm_type = ceres::DENSE_SVD;  // detects rank deficiency instead of failing silently
-  copts.min_reciprocal_condition_number = 1e-14;
+  // SPARSE_QR (SuiteSparseQR) reports a rank-deficient Jacobian by failing. DENSE_SVD would too,
+  // but it runs Eigen's BDCSVD/JacobiSVD inside the statically linked, SSE2-built Ceres, whose
+  // instantiations collide (ODR) with the project's AVX2-built ones of the same Eigen types
+  // (lib/data/teacher.cpp uses JacobiSVD<Mat<double>>): mixed 16/32-byte aligned allocation,
+  // heap corruption in `cwm`. See the report of issue 6.
+  copts.algorithm_type = ceres::SPARSE_QR;
   ceres::Covariance cov(copts);
   std::vector<std::pair<const double*, const double*>> pairs;
   for (ParamId id : o.fit) pairs.emplace_back(&res.estimate[id], &res.estimate[id]);
