@@ -1,0 +1,471 @@
+// cfl: where the design's three squashing bounds keep the world model's integration on the ball
+// and where they do not (REFERENCE.md 4, design section 5).
+//
+// All three bounds come from one length l = min_length: the force kick is squashed below
+// F_max = 2 gamma l / h, the drift velocity below V_alg = l / h, and the thermostat's conformal
+// factor capped at cf_max = max(2 l / (c2 sqrt(D) h), 2). The design's claim is that they prevent
+// numerical blow-up near the boundary; the reference also projects every drift onto |z| <= 0.99.
+//
+// Over a grid of step h, l and start radius r0 (up to 0.99), with each of the 2^3 subsets of the
+// bounds switched on, trajectories of the shipped default model (fixed chart weights and action per
+// trajectory, the model's own momentum initialisation, the thermostat at the model's T_c, the
+// reference step) are integrated for a fixed number of steps, and each trajectory is classified:
+//   blow-up          a non-finite z or p at any sub-step
+//   left the ball    a drift lands at |z| >= 1 before the projection
+//   at the boundary  a drift lands within 1e-6 of the boundary (where tanh in the exp map and the
+//                    reference's clamps saturate)
+//   clamped          a drift lands at |z| > 0.99, so the projection moves it
+// together with the largest Euclidean and hyperbolic displacement of one step relative to l
+// (V_alg = l / h is meant to bound the displacement per step by l).
+//
+// The loop applies the library's sub-step functions itself, so that the position each drift
+// reaches before the projection can be recomputed and classified; a self-check requires the loop
+// to reproduce the library's Stepper bit for bit.
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+#include <map>
+
+#include "common/csv.hpp"
+#include "common/figure.hpp"
+#include "common/output_dir.hpp"
+#include "common/parallel.hpp"
+#include "common/progress.hpp"
+#include "common/provenance.hpp"
+#include "common/study_cli.hpp"
+#include "common/summary.hpp"
+#include "integrators/noise.hpp"
+#include "integrators/schemes/scheme.hpp"
+#include "integrators/stepper.hpp"
+#include "integrators/substeps/squash.hpp"
+#include "model/model_io.hpp"
+#include "model/rollout.hpp"
+
+namespace {
+
+using namespace cwm;
+using namespace cwm::study;
+namespace fs = std::filesystem;
+
+// Which of the three bounds are on: bit 0 F_max, bit 1 V_alg, bit 2 cf_max.
+struct Bounds {
+  bool F = false, V = false, C = false;
+  static Bounds of(int mask) { return {bool(mask & 1), bool(mask & 2), bool(mask & 4)}; }
+  std::string name() const {
+    if (F && V && C) return "all";
+    if (!F && !V && !C) return "none";
+    std::string s;
+    for (auto [on, n] : {std::pair{F, "F"}, std::pair{V, "V"}, std::pair{C, "cf"}})
+      if (on) s += (s.empty() ? "" : "+") + std::string(n);
+    return s;
+  }
+};
+// Documentation order: the design (all), each one left out, each one alone, none.
+const std::vector<int> kMasks = {7, 6, 5, 3, 1, 2, 4, 0};
+
+struct Config {
+  std::vector<double> dts = {0.003, 0.01, 0.03, 0.1, 0.3, 1.0};
+  std::vector<double> lengths = {0.01, 0.03, 0.1};
+  std::vector<double> radii = {0.0, 0.5, 0.9, 0.95, 0.98, 0.99};
+  double probe_interior = 0.5, probe_near = 0.95;  // start radii of the figures over h
+  int batch = 32;
+  int steps = 100;
+  std::string weights;
+
+  nlohmann::json json() const {
+    return {{"dts", dts},     {"lengths", lengths}, {"radii", radii},
+            {"probe_interior", probe_interior}, {"probe_near", probe_near}, {"batch", batch}, {"steps", steps},     {"weights", fs::path(weights).lexically_relative(source_dir()).string()}};
+  }
+};
+
+struct GridCell {
+  double h, l, r0;
+  int mask;
+};
+
+struct TrajectoryStats {
+  bool blew_up = false, left = false, boundary = false, clamped = false;
+  int clamp_events = 0;
+  double max_radius = 0;        // before projection, over finite drifts
+  double max_step_euclid = 0;   // max |z_{n+1} - z_n| over steps
+  double max_step_hyp = 0;      // max hyperbolic distance d(z_n, z_{n+1})
+  double max_kick_ratio = 0;    // max |force - control| / F_max (before squashing; F_max of l, h)
+  double max_speed_ratio = 0;   // max |w| / V_alg (before squashing)
+};
+
+// One drift sub-step: the state is advanced by the library's drift(); the position it reached
+// before the projection is recomputed with the reference's batch geometry (REFERENCE.md 4 step 3:
+// v = lambda^-2 p, w = v - (tau/2) Gamma(z)[v, v], squashed by V_alg, exp_z(tau w)) and
+// classified. `recompute_diff` collects max |project(recomputed) - library| (rounding), the check
+// that the recomputation is the library's drift.
+void drift_recorded(Mat<double>& z, Mat<double>& p, const StepParams& par, double tau, double V_ref,
+                    std::vector<TrajectoryStats>& st, double& recompute_diff) {
+  const Mat<double> v = geom::scale_rows(geom::lambda_inv_sq(z), p);
+  Mat<double> w = v - (tau / 2.0) * geom::christoffel(z, v);
+  for (Index b = 0; b < z.rows(); ++b) st[b].max_speed_ratio = std::max(st[b].max_speed_ratio, w.row(b).norm() / V_ref);
+  if (par.V_alg > 0) squash_rows(w, par.V_alg);
+  const Mat<double> z_pre = geom::exp_map(z, Mat<double>(tau * w));
+  drift(z, p, tau, par.drift, par.V_alg, par.geometry());
+  const Mat<double> z_proj = geom::project_to_ball(z_pre);
+  for (Index b = 0; b < z.rows(); ++b) {
+    const double r = z_pre.row(b).norm();
+    if (!std::isfinite(r) || !z.row(b).allFinite()) continue;
+    recompute_diff = std::max(recompute_diff, (z_proj.row(b) - z.row(b)).cwiseAbs().maxCoeff());
+    st[b].max_radius = std::max(st[b].max_radius, r);
+    st[b].left = st[b].left || r >= 1.0;
+    st[b].boundary = st[b].boundary || r >= 1.0 - 1e-6;
+    if (geom::projection_clamps(z_pre, b)) st[b].clamped = true, ++st[b].clamp_events;
+  }
+}
+
+struct Integration {
+  std::vector<TrajectoryStats> stats;
+  Mat<double> z, p;           // final state
+  double recompute_diff = 0;  // see drift_recorded
+};
+
+// `steps` reference steps (B/2 R B/2 A/2 O A/2 B/2) from (z0, p0) at fixed rw and action, with the
+// instrumented drift.
+Integration integrate(const WorldModel<double>& m, const Mat<double>& z0, const Mat<double>& p0, const Mat<double>& rw,
+                      const Mat<double>& a, const StepParams& par, double F_ref, double V_ref, int steps,
+                      std::uint64_t seed) {
+  const Index B = z0.rows();
+  WorldModelField<double> field(m);
+  field.set_context(rw, a);
+  PhiloxNoise<double> noise(seed);
+  FieldValues<double> values;
+  Integration r{std::vector<TrajectoryStats>(B), z0, p0};
+  Mat<double> &z = r.z, &p = r.p, net, curl, xi, z_prev;
+  const Geometry g;
+  auto evaluate = [&] {
+    field.evaluate(z, values);
+    const Vec<double> raw = geom::norms(Mat<double>(values.force - values.control));
+    for (Index b = 0; b < B; ++b) r.stats[b].max_kick_ratio = std::max(r.stats[b].max_kick_ratio, raw(b) / F_ref);
+    net = net_kick(values, par.F_max, par.kick);
+  };
+  evaluate();
+  for (int n = 0; n < steps; ++n) {
+    z_prev = z;
+    const double h = par.h;
+    kick(p, net, 0.5 * h);                                       // B/2
+    field.curl(z, curl);                                         // R
+    rotate(p, z, curl, h, par.beta_curl, par.rotation, g);
+    kick(p, net, 0.5 * h);                                       // B/2
+    drift_recorded(z, p, par, 0.5 * h, V_ref, r.stats, r.recompute_diff);  // A/2
+    thermostat(p, z, ou_coefficients(par.gamma, h, par.T_c), par.cf_max, g, noise, xi);  // O
+    drift_recorded(z, p, par, 0.5 * h, V_ref, r.stats, r.recompute_diff);  // A/2
+    evaluate();
+    kick(p, net, 0.5 * h);                                       // B/2
+    const Vec<double> hyp = geom::distance(z_prev, z);
+    for (Index b = 0; b < B; ++b) {
+      TrajectoryStats& s = r.stats[b];
+      if (!z.row(b).allFinite() || !p.row(b).allFinite()) {
+        s.blew_up = true;
+        continue;
+      }
+      s.max_step_euclid = std::max(s.max_step_euclid, (z.row(b) - z_prev.row(b)).norm());
+      s.max_step_hyp = std::max(s.max_step_hyp, hyp(b));
+    }
+  }
+  return r;
+}
+
+struct Starts {
+  Mat<double> z0, p0, a, rw;
+};
+
+// B starts at radius exactly r0 (directions uniform on the sphere), the model's momentum
+// initialisation, standard normal actions and uniform chart weights. The directions and actions
+// depend only on the seed, so every cell sees the same directions.
+Starts make_starts(const WorldModel<double>& m, Index B, double r0, std::uint64_t seed) {
+  const ModelConfig& c = m.config();
+  PhiloxNoise<double> noise(seed);
+  Starts s{Mat<double>(B, c.latent_dim), {}, Mat<double>(B, c.action_dim),
+           Mat<double>::Constant(B, c.num_charts, 1.0 / c.num_charts)};
+  noise.normal(s.z0), noise.normal(s.a);
+  for (Index b = 0; b < B; ++b) s.z0.row(b) *= r0 / std::max(s.z0.row(b).norm(), 1e-12);
+  s.p0 = m.momentum_init(s.z0);
+  return s;
+}
+
+// A grid value for titles, legends and descriptions ("0.99", not "0.98999999999999999").
+std::string short_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+StepParams cell_params(const ModelConfig& c, const GridCell& cell) {
+  const Bounds on = Bounds::of(cell.mask);
+  const CflBounds cfl = cfl_bounds(cell.l, cell.h, c.gamma_friction, c.T_c, c.latent_dim);
+  StepParams p;
+  p.h = cell.h;
+  p.gamma = c.gamma_friction;
+  p.T_c = c.T_c;
+  p.beta_curl = c.beta_curl;
+  p.rotation_on = c.use_boris;
+  p.F_max = on.F ? cfl.F_max : 0.0;
+  p.V_alg = on.V ? cfl.V_alg : 0.0;
+  p.cf_max = on.C ? cfl.cf_max : 0.0;
+  return p;
+}
+
+struct CellResult {
+  double recompute_diff = 0;
+  double blow_up = 0, left = 0, boundary = 0, clamped = 0, clamp_events = 0;
+  double max_radius = 0, max_step_euclid = 0, max_step_hyp = 0, max_kick_ratio = 0, max_speed_ratio = 0;
+};
+
+CellResult summarise(const std::vector<TrajectoryStats>& st) {
+  CellResult r;
+  const double B = double(st.size());
+  for (const auto& s : st) {
+    r.blow_up += s.blew_up / B, r.left += s.left / B, r.boundary += s.boundary / B, r.clamped += s.clamped / B;
+    r.clamp_events += s.clamp_events / B;
+    r.max_radius = std::max(r.max_radius, s.max_radius);
+    r.max_step_euclid = std::max(r.max_step_euclid, s.max_step_euclid);
+    r.max_step_hyp = std::max(r.max_step_hyp, s.max_step_hyp);
+    r.max_kick_ratio = std::max(r.max_kick_ratio, s.max_kick_ratio);
+    r.max_speed_ratio = std::max(r.max_speed_ratio, s.max_speed_ratio);
+  }
+  return r;
+}
+
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Config cfg;
+  cfg.weights = (source_dir() / "results" / "model" / "default.weights.safetensors").string();
+  const StudyOptions opt = parse_cli(
+      argc, argv, "cfl",
+      "Fraction of the default world model's trajectories that blow up, leave the ball or hit the projection clamp "
+      "over a grid of step, min_length and start radius, with and without each CFL squashing bound",
+      [&](CLI::App& app) {
+        app.add_option("--weights", cfg.weights, "world-model weights (safetensors with config)")->capture_default_str();
+        app.add_option("--batch", cfg.batch, "trajectories per grid cell")->capture_default_str()->check(CLI::PositiveNumber);
+        app.add_option("--steps", cfg.steps, "steps per trajectory")->capture_default_str()->check(CLI::PositiveNumber);
+      });
+  return guarded("cfl", [&] {
+    if (opt.quick) {
+      cfg.dts = {0.01, 0.3};
+      cfg.lengths = {0.03};
+      cfg.radii = {0.5, 0.95, 0.99};
+      cfg.batch = 4;
+      cfg.steps = 10;
+    }
+    for (double r : {cfg.probe_interior, cfg.probe_near})
+      if (std::find(cfg.radii.begin(), cfg.radii.end(), r) == cfg.radii.end())
+        throw InputError("cfl: the probe radius " + short_text(r) + " is not on the grid of start radii");
+    const WorldModel<double> model = load_world_model(cfg.weights);
+    const ModelConfig& mc = model.config();
+    OutputDir out(opt.out_dir);
+    const CsvHeader header = make_header(opt, cfg.json());
+
+    std::vector<GridCell> cells;
+    for (double h : cfg.dts)
+      for (double l : cfg.lengths)
+        for (double r0 : cfg.radii)
+          for (int mask : kMasks) cells.push_back({h, l, r0, mask});
+    Progress progress("cfl", cells.size() + 1);
+
+    // Starts per radius (shared by every h, l and bound subset); the thermostat's draws per
+    // cell index, so that subsets of one (h, l, r0) see the same noise.
+    std::map<double, Starts> starts;
+    for (size_t i = 0; i < cfg.radii.size(); ++i)
+      starts.emplace(cfg.radii[i], make_starts(model, cfg.batch, cfg.radii[i], derive_seed(opt.seed, 0)));
+    const std::uint64_t noise_base = derive_seed(opt.seed, 1);
+
+    std::vector<CellResult> results(cells.size());
+    double self_check = 0;
+    parallel_for(cells.size() + 1, opt.threads, [&](size_t i) {
+      if (i == cells.size()) {
+        // Self-check: the instrumented loop is the library's reference step (all bounds on).
+        const GridCell c{mc.dt, mc.min_length, cfg.radii.back(), 7};
+        const StepParams par = cell_params(mc, c);
+        const Starts& s = starts.at(cfg.radii.back());
+        const CflBounds cfl = cfl_bounds(c.l, c.h, mc.gamma_friction, mc.T_c, mc.latent_dim);
+        const Integration mine = integrate(model, s.z0, s.p0, s.rw, s.a, par, cfl.F_max, cfl.V_alg, 5, noise_base);
+        Stepper<double> stepper(seed_scheme(), par);
+        WorldModelField<double> field(model);
+        field.set_context(s.rw, s.a);
+        PhiloxNoise<double> noise(noise_base);
+        Mat<double> z = s.z0, p = s.p0;
+        for (int n = 0; n < 5; ++n) stepper.step(z, p, field, noise);
+        self_check = std::max((z - mine.z).cwiseAbs().maxCoeff(), (p - mine.p).cwiseAbs().maxCoeff());
+      } else {
+        const GridCell& c = cells[i];
+        const CflBounds cfl = cfl_bounds(c.l, c.h, mc.gamma_friction, mc.T_c, mc.latent_dim);
+        const Starts& s = starts.at(c.r0);
+        // The noise seed depends on (h, l, r0) only, not on the subset of bounds.
+        const size_t base_cell = i - i % kMasks.size();
+        const Integration r = integrate(model, s.z0, s.p0, s.rw, s.a, cell_params(mc, c), cfl.F_max, cfl.V_alg,
+                                        cfg.steps, derive_seed(noise_base, base_cell));
+        results[i] = summarise(r.stats);
+        results[i].recompute_diff = r.recompute_diff;
+      }
+      progress.advance();
+    });
+    if (!(self_check == 0))
+      throw std::runtime_error("the instrumented step differs from the library's Stepper by " + format_double(self_check));
+    for (const CellResult& r : results)
+      if (!(r.recompute_diff < 1e-9))
+        throw std::runtime_error("the recomputed drift differs from the library's by " + format_double(r.recompute_diff) +
+                                 ": the clamp classification would not describe the library's step");
+
+    CsvWriter w(out.path("cells.csv"), header,
+                {"h", "min_length", "r0", "bounds", "F_on", "V_on", "cf_on", "F_max", "V_alg", "cf_max", "frac_blow_up",
+                 "frac_left_ball", "frac_boundary", "frac_clamped", "clamp_events", "max_radius", "boundary_gap",
+                 "max_step_over_l", "max_hyp_step_over_l", "max_kick_over_F_max", "max_speed_over_V_alg",
+                 "trajectories", "steps"});
+    for (size_t i = 0; i < cells.size(); ++i) {
+      const GridCell& c = cells[i];
+      const Bounds on = Bounds::of(c.mask);
+      const CflBounds cfl = cfl_bounds(c.l, c.h, mc.gamma_friction, mc.T_c, mc.latent_dim);
+      const CellResult& r = results[i];
+      w.row({c.h, c.l, c.r0, on.name(), on.F, on.V, on.C, cfl.F_max, cfl.V_alg, cfl.cf_max, r.blow_up, r.left, r.boundary,
+             r.clamped, r.clamp_events, r.max_radius, 1.0 - r.max_radius, r.max_step_euclid / c.l, r.max_step_hyp / c.l, r.max_kick_ratio,
+             r.max_speed_ratio, cfg.batch, cfg.steps});
+    }
+    w.close();
+
+    // ---- summary ----
+    auto find = [&](double h, double l, double r0, int mask) -> const CellResult* {
+      for (size_t i = 0; i < cells.size(); ++i)
+        if (cells[i].h == h && cells[i].l == l && cells[i].r0 == r0 && cells[i].mask == mask) return &results[i];
+      return nullptr;
+    };
+    // The largest value of `f` over the cells with bound subset `mask` (every subset for -1).
+    auto worst = [&](int mask, auto f) {
+      double m = -std::numeric_limits<double>::infinity();
+      for (size_t i = 0; i < cells.size(); ++i)
+        if (mask < 0 || cells[i].mask == mask) m = std::max(m, f(cells[i], results[i]));
+      return m;
+    };
+    Summary sum;
+    sum.add("cells", cells.size(), "grid cells (h x min_length x r0 x bound subsets)");
+    sum.add("trajectories_per_cell", cfg.batch, "trajectories per cell");
+    sum.add("steps", cfg.steps, "steps per trajectory");
+    sum.add("h_min", cfg.dts.front(), "smallest step h of the grid");
+    sum.add("h_max", cfg.dts.back(), "largest step h of the grid");
+    sum.add("r_max", cfg.radii.back(), "largest start radius of the grid");
+    sum.add("model_dt", mc.dt, "the model's step h");
+    sum.add("model_min_length", mc.min_length, "the model's min_length");
+    sum.add("blow_up_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.blow_up; }),
+            "largest fraction of blown-up trajectories in any cell, any subset of bounds");
+    sum.add("left_ball_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.left; }),
+            "largest fraction of trajectories whose drift lands at |z| >= 1, any cell and subset");
+    sum.add("boundary_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.boundary; }),
+            "largest fraction of trajectories reaching within 1e-6 of the boundary, any cell and subset");
+    sum.add("boundary_gap_min", -worst(-1, [](const GridCell&, const CellResult& r) { return -(1.0 - r.max_radius); }),
+            "smallest 1 - |z| of any drift before the projection, any cell and subset");
+    for (int mask : {7, 0}) {
+      const std::string b = Bounds::of(mask).name();
+      sum.add("step_over_l_max_" + b, worst(mask, [](const GridCell& c, const CellResult& r) { return r.max_step_euclid / c.l; }),
+              "largest Euclidean step / min_length over the grid, bounds " + b);
+      sum.add("hyp_step_over_l_max_" + b, worst(mask, [](const GridCell& c, const CellResult& r) { return r.max_step_hyp / c.l; }),
+              "largest hyperbolic step / min_length over the grid, bounds " + b);
+    }
+    sum.add("step_over_l_max_v", worst(2, [](const GridCell& c, const CellResult& r) { return r.max_step_euclid / c.l; }),
+            "largest Euclidean step / min_length over the grid, V_alg alone");
+    sum.add("kick_over_fmax_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.max_kick_ratio; }),
+            "largest raw kick |force - control| / F_max over the grid");
+    sum.add("speed_over_valg_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.max_speed_ratio; }),
+            "largest raw drift velocity |w| / V_alg over the grid");
+    // Clamp fractions at the probe cells the paper quotes.
+    const double l0 = mc.min_length;
+    auto probe = [&](const std::string& key, double h, double r0, int mask, const std::string& what) {
+      if (const CellResult* c = find(h, l0, r0, mask))
+        sum.add(key, c->clamped, "fraction clamped, " + what + " (h " + short_text(h) + ", min_length " +
+                                     short_text(l0) + ", r0 " + short_text(r0) + ")");
+    };
+    const double h_big = cfg.dts.back(), r_in = cfg.probe_interior, r_near = cfg.probe_near;
+    sum.add("probe_h", h_big, "the large step of the clamp probes");
+    sum.add("probe_r_interior", r_in, "the interior start radius of the clamp probes");
+    for (int mask : kMasks) {
+      std::string key = Bounds::of(mask).name();
+      std::transform(key.begin(), key.end(), key.begin(), [](char ch) { return ch == '+' ? '_' : char(std::tolower(ch)); });
+      probe("clamped_interior_" + key, h_big, r_in, mask, "interior start, large h, bounds " + Bounds::of(mask).name());
+    }
+    probe("clamped_default_rmax", mc.dt, cfg.radii.back(), 7, "the model's h, largest start radius, all bounds");
+    for (double r0 : cfg.radii)
+      if (r0 > 0.97 && r0 < cfg.radii.back()) {
+        probe("clamped_default_near", mc.dt, r0, 7, "the model's h, start near the boundary, all bounds");
+        sum.add("near_radius", r0, "the near-boundary start radius of the probe clamped_default_near");
+        break;
+      }
+    probe("clamped_default_interior", mc.dt, r_in, 7, "the model's h, interior start, all bounds");
+    sum.add("self_check", self_check, "max |z|, |p| difference between the instrumented loop and the Stepper");
+    const double recompute = worst(-1, [](const GridCell&, const CellResult& r) { return r.recompute_diff; });
+    sum.add("recompute_diff", recompute,
+            "max |projected recomputed drift - library drift|: the classified positions are the library's");
+    sum.write(out, header);
+
+    // ---- figures ----
+    const fs::path csv = out.path("cells.csv");
+    const std::string h0 = format_double(mc.dt), l0s = format_double(l0);
+    auto by_subset = [&](const std::string& title, const std::string& x, const Axis& xa, const std::string& y,
+                         const Axis& ya, std::vector<std::pair<std::string, std::string>> where) {
+      Figure f;
+      f.title = title;
+      f.x = xa, f.y = ya;
+      for (int mask : kMasks) {
+        auto wh = where;
+        wh.emplace_back("bounds", Bounds::of(mask).name());
+        f.series.push_back({csv, x, y, wh, "", "bounds " + Bounds::of(mask).name(), Style::linespoints});
+      }
+      return f;
+    };
+    const Axis frac{"fraction of trajectories clamped by the projection", "1", false, -0.02, 1.02};
+    const Axis hx{"step h", "model time", true, {}, {}};
+    const std::string lt = ", min_length " + short_text(l0);
+    Figure fi = by_subset("projection clamp hits from interior starts, r0 = " + short_text(r_in) + lt, "h", hx,
+                          "frac_clamped", frac, {{"r0", format_double(r_in)}, {"min_length", l0s}});
+    fi.key = "center left";
+    render(fi, out.path("clamped_vs_h_interior"));
+    Figure fn = by_subset("projection clamp hits from near the boundary, r0 = " + short_text(r_near) + lt, "h", hx,
+                          "frac_clamped", frac, {{"r0", format_double(r_near)}, {"min_length", l0s}});
+    fn.key = "bottom right";
+    render(fn, out.path("clamped_vs_h_near"));
+    Figure fr = by_subset("projection clamp hits at the model's step h = " + short_text(mc.dt) + lt, "r0",
+                          {"start radius r0", "1", false, {}, {}}, "frac_clamped", frac, {{"h", h0}, {"min_length", l0s}});
+    fr.key = "top left";
+    render(fr, out.path("clamped_vs_r0"));
+    Figure fg = by_subset("closest approach to the boundary before the projection, r0 = " + short_text(cfg.radii.back()) + lt,
+                          "h", hx, "boundary_gap", {"1 - max |z| before the projection", "1", true, {}, {}},
+                          {{"r0", format_double(cfg.radii.back())}, {"min_length", l0s}});
+    fg.key = "bottom left";
+    render(fg, out.path("boundary_gap"));
+    {
+      Figure f;
+      f.title = "largest Euclidean displacement per step relative to min_length, r0 = " + short_text(r_near);
+      f.x = hx;
+      f.y = {"max |z(n+1) - z(n)| / min_length", "1", true, {}, {}};
+      for (double l : cfg.lengths)
+        for (int mask : {7, 2, 0})
+          f.series.push_back({csv, "h", "max_step_over_l",
+                              {{"r0", format_double(r_near)}, {"min_length", format_double(l)}, {"bounds", Bounds::of(mask).name()}},
+                              "", "min_length " + short_text(l) + ", bounds " + Bounds::of(mask).name(), Style::linespoints});
+      f.slopes.push_back({0, cfg.dts.front(), 1.0, "one min_length per step"});
+      f.key = "top left";
+      render(f, out.path("step_over_l"));
+    }
+    {
+      Figure f;
+      f.title = "largest hyperbolic displacement per step relative to min_length, all bounds on" + lt;
+      f.x = hx;
+      f.y = {"max d(z(n), z(n+1)) / min_length", "1", true, {}, {}};
+      for (double r0 : cfg.radii)
+        f.series.push_back({csv, "h", "max_hyp_step_over_l",
+                            {{"r0", format_double(r0)}, {"min_length", l0s}, {"bounds", "all"}}, "",
+                            "r0 = " + short_text(r0), Style::linespoints});
+      f.slopes.push_back({0, cfg.dts.front(), 1.0, "one min_length per step"});
+      f.key = "top left";
+      render(f, out.path("hyp_step_over_l"));
+    }
+    for (const auto& name : out.commit()) std::cout << (opt.out_dir / name).string() << '\n';
+  });
+}

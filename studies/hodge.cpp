@@ -1,0 +1,284 @@
+// hodge: the reference's Hodge diagnostic on the shipped default model, and what a real
+// Helmholtz-Hodge decomposition of its forces would need (REFERENCE.md 4 step 2, 7.3, 7.6).
+//
+// At every R sub-step the reference forms f_sol = (p+ - p-) / h, "decomposes"
+// (total, cons, sol) = (force + f_sol, force, f_sol) and reports harmonic = total - cons - sol.
+// Since the total is assembled from the two parts, the harmonic part is (a + b) - a - b: zero up
+// to rounding of the scalar type. The study measures it over rollouts in double and in float (a
+// rounding residue scales with the unit roundoff, a real residual would not), together with the
+// conservative and solenoidal ratios the design asks to monitor and the Hodge loss
+// mean(harmonic^2) that the training would minimise.
+//
+// What a real decomposition needs, measured on the same rollouts: (1) the "conservative" part is
+// the force head, which is not the gradient of the potential head (the conservativity defect
+// |force - grad Phi_eff| / |force|, grad by forward-mode Jets, integrators/fits/); (2) the
+// "solenoidal" part is a rotation impulse that depends on the momentum, not a vector field of z.
+// A decomposition must therefore fit a gradient and a divergence-free field to the force as a
+// field of z: the least-squares fit of integrators/fits/hodge_fit.hpp, run by the study
+// `hodge_fit` (results/hodge_fit/), which this study does not duplicate.
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <limits>
+
+#include "common/csv.hpp"
+#include "common/figure.hpp"
+#include "common/output_dir.hpp"
+#include "common/parallel.hpp"
+#include "common/progress.hpp"
+#include "common/provenance.hpp"
+#include "common/study_cli.hpp"
+#include "common/summary.hpp"
+#include "integrators/fits/conservativity_defect.hpp"
+#include "integrators/noise.hpp"
+#include "model/model_io.hpp"
+#include "model/rollout.hpp"
+
+namespace {
+
+using namespace cwm;
+using namespace cwm::study;
+namespace fs = std::filesystem;
+
+struct Config {
+  int rollouts = 4;      // independent batches
+  int batch = 32;
+  int horizon = 16;
+  double radius = 0.9;   // start radii uniform in [0, radius)
+  std::string weights;
+
+  nlohmann::json json() const {
+    return {{"rollouts", rollouts}, {"batch", batch}, {"horizon", horizon}, {"radius", radius},
+            {"weights", fs::path(weights).lexically_relative(source_dir()).string()}};
+  }
+};
+
+struct Inputs {
+  Mat<double> z0, actions, rw0;
+};
+
+// The recipe of `cwm sample-inputs`: directions uniform, radius uniform in [0, r_max), standard
+// normal actions, router weights softmax(2 xi), all from Philox(seed).
+Inputs sample_inputs(const ModelConfig& c, Index B, Index H, double r_max, std::uint64_t seed) {
+  PhiloxNoise<double> noise(seed);
+  Inputs in{Mat<double>(B, c.latent_dim), Mat<double>(B, H * c.action_dim), Mat<double>(B, c.num_charts)};
+  Mat<double> r(B, c.num_charts), u(B, 1);
+  noise.normal(in.z0), noise.normal(in.actions), noise.normal(r), noise.normal(u);
+  for (Index b = 0; b < B; ++b) {
+    const double radius = r_max * 0.5 * std::erfc(-u(b, 0) / std::sqrt(2.0));
+    in.z0.row(b) *= radius / std::max(in.z0.row(b).norm(), 1e-12);
+  }
+  in.rw0 = softmax_rows(Mat<double>(2.0 * r));
+  return in;
+}
+
+// One (rollout, sample, t) of one scalar type: the reference's three ratios and its harmonic force.
+struct StepRecord {
+  double harmonic = 0, conservative = 0, solenoidal = 0, harmonic_force_max = 0;
+};
+
+struct RolloutRecords {
+  std::vector<StepRecord> dbl, flt;  // [b * H + t]
+  double hodge_loss_dbl = 0, hodge_loss_flt = 0;  // mean(harmonic^2) over all elements
+  fits::ConservativityDefect defect;              // at the double rollout's points
+  Mat<double> z_points, rw_points;                // [B H, D], [B H, K]
+};
+
+template <class T>
+std::vector<StepRecord> records_of(const RolloutOutput<T>& o, Index D, double& hodge_loss) {
+  std::vector<StepRecord> r(o.B * o.H);
+  double sq = 0;
+  for (Index b = 0; b < o.B; ++b)
+    for (Index t = 0; t < o.H; ++t) {
+      StepRecord& s = r[b * o.H + t];
+      s.harmonic = double(o.hodge_harmonic_ratio(b, t));
+      s.conservative = double(o.hodge_conservative_ratio(b, t));
+      s.solenoidal = double(o.hodge_solenoidal_ratio(b, t));
+      for (Index d = 0; d < D; ++d) {
+        const double h = double(o.hodge_harmonic_forces(b, t * D + d));
+        s.harmonic_force_max = std::max(s.harmonic_force_max, std::abs(h));
+        sq += h * h;
+      }
+    }
+  hodge_loss = sq / double(o.B * o.H * D);
+  return r;
+}
+
+RolloutRecords run_rollout(const WorldModel<double>& m, const WorldModel<float>& mf, const Config& cfg,
+                           std::uint64_t seed) {
+  const ModelConfig& c = m.config();
+  const Index B = cfg.batch, H = cfg.horizon, D = c.latent_dim, K = c.num_charts;
+  const Inputs in = sample_inputs(c, B, H, cfg.radius, derive_seed(seed, 0));
+  RolloutRecords rec;
+  PhiloxNoise<double> noise(derive_seed(seed, 1));
+  const RolloutOutput<double> o = rollout(m, in.z0, in.actions, in.rw0, noise);
+  rec.dbl = records_of(o, D, rec.hodge_loss_dbl);
+  // The same inputs and draws in float: Philox gives the same normals, rounded to float.
+  PhiloxNoise<float> noise_f(derive_seed(seed, 1));
+  const RolloutOutput<float> of =
+      rollout(mf, cast<float>(in.z0), cast<float>(in.actions), cast<float>(in.rw0), noise_f);
+  rec.flt = records_of(of, D, rec.hodge_loss_flt);
+  // The points and chart weights of every step: rw during step t is softmax(chart_logits_t).
+  rec.z_points.resize(B * H, D), rec.rw_points.resize(B * H, K);
+  for (Index b = 0; b < B; ++b)
+    for (Index t = 0; t < H; ++t) {
+      rec.z_points.row(b * H + t) = o.z_trajectory.block(b, t * D, 1, D);
+      rec.rw_points.row(b * H + t) = softmax_rows(Mat<double>(o.chart_logits.block(b, t * K, 1, K))).row(0);
+    }
+  rec.defect = fits::conservativity_defect(m, rec.z_points, rec.rw_points);
+  return rec;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Config cfg;
+  cfg.weights = (source_dir() / "results" / "model" / "default.weights.safetensors").string();
+  const StudyOptions opt = parse_cli(
+      argc, argv, "hodge",
+      "The reference Hodge diagnostic's harmonic ratio on the default world model (identically zero up to "
+      "rounding) beside what a real Helmholtz-Hodge decomposition needs",
+      [&](CLI::App& app) {
+        app.add_option("--weights", cfg.weights, "world-model weights (safetensors with config)")->capture_default_str();
+        app.add_option("--rollouts", cfg.rollouts, "independent rollout batches")->capture_default_str()->check(CLI::PositiveNumber);
+        app.add_option("--batch", cfg.batch, "samples per rollout")->capture_default_str()->check(CLI::PositiveNumber);
+        app.add_option("--horizon", cfg.horizon, "horizon H")->capture_default_str()->check(CLI::PositiveNumber);
+      });
+  return guarded("hodge", [&] {
+    if (opt.quick) cfg.rollouts = 1, cfg.batch = 4, cfg.horizon = 4;
+    const WorldModel<double> model = load_world_model(cfg.weights);
+    const ModelConfig& mc = model.config();
+    if (!mc.use_boris) throw InputError("hodge: the model " + cfg.weights + " has no curl field (use_boris false)");
+    const WorldModel<float> model_f(mc, cast_params<float>(model.params(), mc));
+    OutputDir out(opt.out_dir);
+    const CsvHeader header = make_header(opt, cfg.json());
+
+    Progress progress("hodge", cfg.rollouts);
+    std::vector<RolloutRecords> recs(cfg.rollouts);
+    parallel_for(cfg.rollouts, opt.threads, [&](size_t i) {
+      recs[i] = run_rollout(model, model_f, cfg, derive_seed(opt.seed, i));
+      progress.advance();
+    });
+
+    const Index H = cfg.horizon, B = cfg.batch;
+    const double eps_d = std::numeric_limits<double>::epsilon(), eps_f = std::numeric_limits<float>::epsilon();
+    CsvWriter steps(out.path("steps.csv"), header,
+                    {"scalar", "rollout", "sample", "t", "harmonic_ratio", "harmonic_over_eps", "conservative_ratio",
+                     "solenoidal_ratio", "harmonic_force_max"});
+    CsvWriter by_t(out.path("by_t.csv"), header,
+                   {"scalar", "t", "harmonic_ratio_max", "harmonic_ratio_mean", "conservative_ratio_mean",
+                    "solenoidal_ratio_mean", "solenoidal_ratio_max", "unit_roundoff", "samples"});
+    struct Totals {
+      double h_max = 0, h_mean = 0, c_mean = 0, s_mean = 0, s_max = 0, s_min = 1e300, f_max = 0, loss = 0;
+      size_t n = 0;
+    } tot[2];
+    for (int k = 0; k < 2; ++k) {
+      const std::string scalar = k == 0 ? "double" : "float";
+      const double eps = k == 0 ? eps_d : eps_f;
+      for (Index t = 0; t < H; ++t) {
+        double hmax = 0, hmean = 0, cmean = 0, smean = 0, smax = 0;
+        for (int r = 0; r < cfg.rollouts; ++r)
+          for (Index b = 0; b < B; ++b) {
+            const StepRecord& s = (k == 0 ? recs[r].dbl : recs[r].flt)[b * H + t];
+            hmax = std::max(hmax, s.harmonic), smax = std::max(smax, s.solenoidal);
+            hmean += s.harmonic, cmean += s.conservative, smean += s.solenoidal;
+            tot[k].s_min = std::min(tot[k].s_min, s.solenoidal);
+            tot[k].f_max = std::max(tot[k].f_max, s.harmonic_force_max);
+          }
+        const double n = double(cfg.rollouts * B);
+        by_t.row({scalar, t, hmax, hmean / n, cmean / n, smean / n, smax, eps / 2, int(n)});
+        tot[k].h_max = std::max(tot[k].h_max, hmax), tot[k].s_max = std::max(tot[k].s_max, smax);
+        tot[k].h_mean += hmean, tot[k].c_mean += cmean, tot[k].s_mean += smean, tot[k].n += size_t(n);
+      }
+      for (int r = 0; r < cfg.rollouts; ++r) {
+        tot[k].loss += (k == 0 ? recs[r].hodge_loss_dbl : recs[r].hodge_loss_flt) / cfg.rollouts;
+        for (Index b = 0; b < B; ++b)
+          for (Index t = 0; t < H; ++t) {
+            const StepRecord& s = (k == 0 ? recs[r].dbl : recs[r].flt)[b * H + t];
+            steps.row({scalar, r, b, t, s.harmonic, s.harmonic / eps, s.conservative, s.solenoidal, s.harmonic_force_max});
+          }
+      }
+    }
+    steps.close();
+    by_t.close();
+
+    // The conservativity defect per rollout batch (|.| are RMS over the batch's points).
+    CsvWriter def(out.path("conservativity.csv"), header,
+                  {"rollout", "points", "force_rms", "learned_rms", "mismatch_rms", "defect", "defect_learned"});
+    double mis2 = 0, f2 = 0, l2 = 0;
+    size_t npts = 0;
+    for (int r = 0; r < cfg.rollouts; ++r) {
+      const auto& d = recs[r].defect;
+      def.row({r, d.samples, d.force_rms, d.learned_rms, d.mismatch_rms, d.defect, d.defect_learned});
+      mis2 += d.mismatch_rms * d.mismatch_rms * d.samples, f2 += d.force_rms * d.force_rms * d.samples;
+      l2 += d.learned_rms * d.learned_rms * d.samples, npts += d.samples;
+    }
+    def.close();
+
+    // A table for the paper: the reference diagnostic in both precisions.
+    CsvWriter tab(out.path("table_diagnostic.csv"), header,
+                  {"scalar", "unit roundoff", "max harmonic ratio", "max harmonic / roundoff", "mean conservative ratio",
+                   "mean solenoidal ratio", "Hodge loss"});
+    for (int k = 0; k < 2; ++k) {
+      const double u = (k == 0 ? eps_d : eps_f) / 2;
+      tab.row({k == 0 ? "double" : "float", u, tot[k].h_max, tot[k].h_max / u, tot[k].c_mean / tot[k].n,
+               tot[k].s_mean / tot[k].n, tot[k].loss});
+    }
+    tab.close();
+
+    Summary sum;
+    sum.add("steps", tot[0].n, "rollout steps (sample x t) per scalar type");
+    sum.add("harmonic_max", tot[0].h_max, "max harmonic ratio over the double rollouts");
+    sum.add("harmonic_max_over_roundoff", tot[0].h_max / (eps_d / 2), "max harmonic ratio / unit roundoff (double)");
+    sum.add("harmonic_max_float", tot[1].h_max, "max harmonic ratio over the float rollouts");
+    sum.add("harmonic_max_float_over_roundoff", tot[1].h_max / (eps_f / 2), "max harmonic ratio / unit roundoff (float)");
+    sum.add("harmonic_float_over_double", tot[1].h_max / tot[0].h_max, "float over double max harmonic ratio");
+    sum.add("roundoff_float_over_double", eps_f / eps_d, "float over double unit roundoff");
+    sum.add("harmonic_force_max", tot[0].f_max, "largest |component| of the harmonic force (double)");
+    sum.add("hodge_loss", tot[0].loss, "the Hodge loss mean(harmonic^2) over the double rollouts");
+    sum.add("hodge_loss_float", tot[1].loss, "the Hodge loss mean(harmonic^2) over the float rollouts");
+    sum.add("conservative_mean", tot[0].c_mean / tot[0].n, "mean conservative ratio |force| / |force + f_sol|");
+    sum.add("solenoidal_mean", tot[0].s_mean / tot[0].n, "mean solenoidal ratio |f_sol| / |force + f_sol|");
+    sum.add("solenoidal_max", tot[0].s_max, "max solenoidal ratio");
+    sum.add("solenoidal_min", tot[0].s_min, "min solenoidal ratio");
+    sum.add("defect", std::sqrt(mis2 / f2), "conservativity defect |force - grad Phi_eff| / |force| (RMS over all points)");
+    sum.add("defect_learned", std::sqrt(mis2 / l2),
+            "conservativity defect relative to the learned part |force - grad Phi_eff| / |force - alpha dU|");
+    sum.add("defect_points", npts, "points of the conservativity defect");
+    sum.add("beta_curl", mc.beta_curl, "the model's beta_curl");
+    sum.write(out, header);
+
+    // Figures from by_t.csv.
+    const fs::path csv = out.path("by_t.csv");
+    {
+      Figure f;
+      f.title = "reference Hodge diagnostic: harmonic ratio of the last sub-step of each t";
+      f.x = {"rollout step t", "steps of N sub-steps", false, {}, {}};
+      f.y = {"harmonic ratio |total - cons - sol| / |total|", "1", true, {}, {}};
+      for (const char* s : {"double", "float"}) {
+        f.series.push_back({csv, "t", "harmonic_ratio_max", {{"scalar", s}}, "", std::string(s) + ": max over samples",
+                            Style::linespoints});
+        f.series.push_back({csv, "t", "unit_roundoff", {{"scalar", s}}, "", std::string(s) + ": unit roundoff",
+                            Style::lines});
+      }
+      f.key = "center right";
+      render(f, out.path("harmonic_ratio"));
+    }
+    {
+      Figure f;
+      f.title = "reference Hodge diagnostic: conservative and solenoidal ratios (double)";
+      f.x = {"rollout step t", "steps of N sub-steps", false, {}, {}};
+      f.y = {"ratio to |total|", "1", true, {}, {}};
+      f.series.push_back({csv, "t", "conservative_ratio_mean", {{"scalar", "double"}}, "", "conservative, mean",
+                          Style::linespoints});
+      f.series.push_back({csv, "t", "solenoidal_ratio_mean", {{"scalar", "double"}}, "", "solenoidal, mean",
+                          Style::linespoints});
+      f.series.push_back({csv, "t", "solenoidal_ratio_max", {{"scalar", "double"}}, "", "solenoidal, max",
+                          Style::linespoints});
+      f.series.push_back({csv, "t", "harmonic_ratio_max", {{"scalar", "double"}}, "", "harmonic, max", Style::linespoints});
+      f.key = "center right";
+      render(f, out.path("ratios"));
+    }
+    for (const auto& name : out.commit()) std::cout << (opt.out_dir / name).string() << '\n';
+  });
+}
