@@ -34,7 +34,7 @@ TEST(LaplacianStudy, QuickRun) {
     EXPECT_TRUE(fs::exists(one / f) && fs::file_size(one / f) > 0) << f;
   EXPECT_EQ(testing::slurp((one / "errors.csv").string()), testing::slurp((two / "errors.csv").string()));
   std::map<std::string, double> v;
-  for (const auto& e : read_summary(CsvTable((one / "summary.csv").string()))) v[e.key] = std::stod(e.value);
+  for (const auto& e : read_summary(CsvTable::read(one / "summary.csv"))) v[e.key] = std::stod(e.value);
   for (const auto& [k, x] : v) EXPECT_TRUE(std::isfinite(x)) << k;
   EXPECT_EQ(v.at("quadratic_probe_error"), 0.0);
   EXPECT_GT(v.at("reference_probe_error"), 100 * v.at("reference_fd_error"));
