@@ -1,0 +1,759 @@
+// convergence: the strong order of every scheme, and the continuous system it converges to.
+//
+// At zero temperature (T_c = 0) every scheme is a deterministic one-step map, and its result at a
+// fixed time t_end is compared with SUNDIALS CVODE (Adams, tight tolerances) solutions of the
+// continuous models of integrators/reference/continuous_model.hpp for h = 2^-k. The error is the
+// largest Euclidean distance |z_h - z_ref| over a batch of initial conditions; the observed order
+// is log2 of the error ratio of each halving, and the least-squares slope of log error against
+// log h over the range where the error is above the reference's own accuracy.
+//
+// Which system. A splitting is consistent with the ODE whose vector field is the sum of its
+// sub-steps' fields weighted by the letters' totals per step. The presets other than `seed` have
+// totals B 1, R 1, A 1, O 1. The seed step B/2 R B/2 A/2 O A/2 B/2 has B 1.5: per step it applies
+// 1.5 h of kick, so it is consistent with
+//     dz/dt = g p,   dp/dt = -1.5 (force - control) - gamma p + beta g F p   (+ geodesic term),
+// i.e. the same continuous model with force and control scaled by 3/2 (the curl is not scaled:
+// R totals 1). Which of the stated and Hamiltonian models a drift belongs to follows from what
+// it does with p: the geodesic drift is the exact flow of 1/2 g |p|^2 and carries the geodesic
+// term -1/2 |p|^2 grad g; the seed, exp and euclidean drifts leave p unchanged and move z by
+// tau g p to first order, so they are consistent with the stated model only (and only at first
+// order: their second-order terms match neither dz/dt = g p at fixed p nor the geodesic). VV has
+// no O step, so it ignores the friction. Every configuration is therefore compared with eight
+// references, {stated, hamiltonian} x {force x 1, force x 1.5} x {friction gamma, none}, and the
+// system it converges to is the one it is closest to at the finest h.
+//
+// Sweep, pruned one factor at a time around each preset's defaults (schemes/presets.hpp): for
+// every preset, its defaults, each drift variant, and on fields with a curl each rotation
+// variant; for `seed` each of these also with the exact metric factors. The analytic fields run
+// the whole sweep; the world model (fixed chart weights and action) runs every preset's defaults
+// and the drift and rotation sweeps of BAOAB and seed. Squashing bounds are off (min_length = 0):
+// they are O(h) perturbations by construction and belong to the cfl study.
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <map>
+#include <set>
+#include <tuple>
+
+#include "common/csv.hpp"
+#include "common/figure.hpp"
+#include "common/output_dir.hpp"
+#include "common/parallel.hpp"
+#include "common/progress.hpp"
+#include "common/provenance.hpp"
+#include "common/study_cli.hpp"
+#include "common/summary.hpp"
+#include "integrators/fields/field_spec.hpp"
+#include "integrators/fits/model_targets.hpp"
+#include "integrators/noise.hpp"
+#include "integrators/reference/continuous_model.hpp"
+#include "integrators/reference/solvers.hpp"
+#include "integrators/schemes/presets.hpp"
+#include "integrators/stepper.hpp"
+#include "integrators/substeps/variant_names.hpp"
+#include "model/model_io.hpp"
+
+namespace {
+
+using namespace cwm;
+using namespace cwm::study;
+namespace fs = std::filesystem;
+namespace ref = cwm::reference;
+
+// ---- configuration ----
+
+struct FieldCase {
+  std::string key;    // short name used in CSVs and tables
+  std::string spec;   // field spec (analytic) or "world-model"
+  bool world_model = false;
+};
+
+struct Config {
+  std::vector<FieldCase> fields = {
+      {"harmonic", "harmonic:omega=2", false},
+      {"drive", "hyperbolic-drive:alpha=0.5", false},
+      {"double_well", "double-well:a=4,b=0.5", false},
+      {"curl_one", "harmonic:omega=1+rank2-curl:s=2", false},
+      {"curl_multi", "harmonic:omega=1+multiplane-curl:s=2,planes=2", false},
+      {"world_model", "world-model", true},
+  };
+  int dim = 4;                       // analytic fields
+  int batch = 8, wm_batch = 4;       // initial conditions
+  double t_end = 1.0, wm_t_end = 0.5;
+  int k_min = 2, k_max = 11, wm_k_max = 10;  // h = 2^-k
+  double gamma = 1.0;                // friction (T_c = 0: the O step is the exact decay e^{-gamma tau})
+  double beta_curl = 1.0;            // analytic fields; the world model uses its own beta_curl
+  double r_min = 0.2, r_max = 0.5;   // start radii, uniform
+  double speed = 0.4;                // Euclidean start speed |dz/dt| = |g p|
+  double rtol = 1e-12, atol = 1e-13; // reference tolerances (cvode-adams; arkode-erk checks it)
+  double fit_h_max = 0.0625;         // slopes fitted over h <= fit_h_max ...
+  double fit_floor_factor = 30;      // ... and errors above this multiple of the reference floor
+  std::string weights;
+  int wm_chart = -1;                 // fixed chart weights: uniform (-1) or one-hot
+  double wm_action = 0.5;            // fixed action, every component
+
+  nlohmann::json json() const {
+    nlohmann::json f = nlohmann::json::array();
+    for (const auto& c : fields) f.push_back({{"key", c.key}, {"spec", c.spec}});
+    return {{"fields", f},
+            {"dim", dim},
+            {"batch", batch},
+            {"wm_batch", wm_batch},
+            {"t_end", t_end},
+            {"wm_t_end", wm_t_end},
+            {"k_min", k_min},
+            {"k_max", k_max},
+            {"wm_k_max", wm_k_max},
+            {"gamma", gamma},
+            {"beta_curl", beta_curl},
+            {"r_min", r_min},
+            {"r_max", r_max},
+            {"speed", speed},
+            {"rtol", rtol},
+            {"atol", atol},
+            {"reference_solver", "cvode-adams"},
+            {"check_solver", "arkode-erk"},
+            {"fit_h_max", fit_h_max},
+            {"fit_floor_factor", fit_floor_factor},
+            {"weights", fs::path(weights).lexically_relative(source_dir()).string()},
+            {"wm_chart", wm_chart},
+            {"wm_action", wm_action},
+            {"min_length", 0.0}};
+  }
+};
+
+// ---- the eight reference systems ----
+
+// The continuous model (stated or Hamiltonian), with force and control scaled by 1 or 1.5, and
+// with the study's friction or none (VV has no O step: it integrates the frictionless system).
+struct System {
+  std::string name;  // "hamiltonian", "stated-force1.5", "hamiltonian-frictionless", ...
+  ref::ModelKind kind;
+  double force_scale;
+  bool frictionless;
+};
+std::vector<System> make_systems() {
+  std::vector<System> s;
+  for (bool fl : {false, true})
+    for (double scale : {1.0, 1.5})
+      for (ref::ModelKind k : {ref::ModelKind::hamiltonian, ref::ModelKind::stated})
+        s.push_back({ref::to_string(k) + (scale != 1.0 ? "-force1.5" : "") + (fl ? "-frictionless" : ""), k, scale, fl});
+  return s;
+}
+const std::vector<System> kSystems = make_systems();
+
+// A field with force, control and phi multiplied by s and the curl unchanged: the system the
+// seed step's 1.5 h of kick per step is consistent with.
+class ScaledField final : public Field<double> {
+ public:
+  ScaledField(const Field<double>& f, double s) : f_(f), s_(s) {}
+  int dim() const override { return f_.dim(); }
+  void evaluate(const Mat<double>& z, FieldValues<double>& out) const override {
+    f_.evaluate(z, out);
+    out.force *= s_, out.control *= s_, out.phi *= s_;
+  }
+  bool has_curl() const override { return f_.has_curl(); }
+  void curl(const Mat<double>& z, Mat<double>& F) const override { f_.curl(z, F); }
+  std::string name() const override { return f_.name() + "*" + format_double(s_); }
+
+ private:
+  const Field<double>& f_;
+  double s_;
+};
+
+// ---- scheme configurations ----
+
+struct Variant {
+  std::string preset;
+  SchemeVariants v;
+  bool is_default = true;  // the preset's own defaults
+
+  std::string label() const {
+    if (is_default) return preset;
+    const SchemeVariants d = find_preset(preset)->variants;
+    std::string s = preset + "[";
+    std::string sep;
+    if (v.drift != d.drift) s += sep + "drift=" + to_string(v.drift), sep = ";";
+    if (v.rotation != d.rotation) s += sep + "rot=" + to_string(v.rotation), sep = ";";
+    if (v.factors != d.factors) s += sep + "factors=" + to_string(v.factors), sep = ";";
+    return s + "]";
+  }
+  auto key() const { return std::make_tuple(preset, int(v.drift), int(v.rotation), int(v.factors)); }
+};
+
+const std::vector<DriftVariant> kDrifts = {DriftVariant::Seed, DriftVariant::Exp, DriftVariant::Geodesic,
+                                           DriftVariant::Euclidean};
+const std::vector<RotationVariant> kRotations = {RotationVariant::BorisReference, RotationVariant::Boris,
+                                                 RotationVariant::Cayley, RotationVariant::Exp,
+                                                 RotationVariant::Naive};
+
+// One factor at a time around the defaults of each preset in `presets`.
+std::vector<Variant> sweep(const std::vector<std::string>& presets, bool curl) {
+  std::vector<Variant> out;
+  std::set<std::tuple<std::string, int, int, int>> seen;
+  auto add = [&](Variant x) {
+    const SchemeVariants d = find_preset(x.preset)->variants;
+    x.is_default = x.v.drift == d.drift && x.v.rotation == d.rotation && x.v.factors == d.factors && x.v.kick == d.kick;
+    if (seen.insert(x.key()).second) out.push_back(x);
+  };
+  for (const std::string& name : presets) {
+    const SchemePreset* p = find_preset(name);
+    std::vector<Variant> mine;
+    mine.push_back({name, p->variants});
+    for (DriftVariant d : kDrifts) {
+      Variant x{name, p->variants};
+      x.v.drift = d;
+      mine.push_back(x);
+    }
+    if (curl)
+      for (RotationVariant r : kRotations) {
+        Variant x{name, p->variants};
+        x.v.rotation = r;
+        mine.push_back(x);
+      }
+    if (name == "seed") {
+      const size_t n = mine.size();
+      for (size_t i = 0; i < n; ++i) {
+        Variant x = mine[i];
+        x.v.factors = MetricFactors::Exact;
+        mine.push_back(x);
+      }
+    }
+    for (const Variant& x : mine) add(x);
+  }
+  return out;
+}
+
+std::vector<std::string> preset_names() {
+  std::vector<std::string> n;
+  for (const SchemePreset& p : scheme_presets()) n.push_back(p.name);
+  return n;
+}
+
+// ---- initial conditions and references ----
+
+struct Start {
+  Mat<double> z0, p0;
+};
+
+// Directions uniform on the sphere, radii uniform in [r_min, r_max), Euclidean velocities of
+// fixed speed in uniform directions; p0 = lambda^2 v0 (exact metric).
+Start make_start(int B, int D, double r_min, double r_max, double speed, std::uint64_t seed) {
+  PhiloxNoise<double> noise(seed);
+  Start s{Mat<double>(B, D), Mat<double>(B, D)};
+  Mat<double> v(B, D), u(B, 1);
+  noise.normal(s.z0), noise.normal(v), noise.normal(u);
+  for (Index b = 0; b < B; ++b) {
+    const double r = r_min + (r_max - r_min) * 0.5 * std::erfc(-u(b, 0) / std::sqrt(2.0));
+    s.z0.row(b) *= r / s.z0.row(b).norm();
+    const double o = 0.5 * (1 - r * r);
+    s.p0.row(b) = (speed / v.row(b).norm() / (o * o)) * v.row(b);
+  }
+  return s;
+}
+
+struct Reference {
+  Mat<double> z, p;
+  double floor = 0;        // max |z| difference between cvode-adams and arkode-erk
+  double r_min = 1, r_max = 0;  // radius range of the reference trajectory (sampled)
+  long rhs_evals = 0;
+};
+
+Reference solve_reference(const Field<double>& base, const System& sys, double gamma, double beta, const Start& s,
+                          double t_end, double rtol, double atol) {
+  const ScaledField field(base, sys.force_scale);
+  ref::ModelParams mp;
+  mp.kind = sys.kind;
+  mp.metric = ref::MetricKind::poincare;
+  mp.gamma = sys.frictionless ? 0.0 : gamma;
+  mp.beta_curl = beta;
+  const ref::ContinuousModel model(field, mp);
+  std::vector<double> times;
+  for (int i = 1; i <= 16; ++i) times.push_back(t_end * i / 16.0);
+  const ref::Solution a = ref::solve(model, "cvode-adams", s.z0, s.p0, t_end, rtol, atol, times);
+  const ref::Solution b = ref::solve(model, "arkode-erk", s.z0, s.p0, t_end, rtol, atol);
+  Reference r{a.z, a.p, (a.z - b.z).rowwise().norm().maxCoeff(), 1, 0, a.rhs_evals + b.rhs_evals};
+  for (const Mat<double>& z : a.z_at)
+    for (Index i = 0; i < z.rows(); ++i) {
+      r.r_min = std::min(r.r_min, z.row(i).norm());
+      r.r_max = std::max(r.r_max, z.row(i).norm());
+    }
+  return r;
+}
+
+// ---- scheme runs ----
+
+struct RunResult {
+  std::vector<Mat<double>> z, p;  // at t_end, one per k
+};
+
+RunResult run_scheme(const Variant& var, const Field<double>& field, double gamma, double beta, const Start& s,
+                     double t_end, int k_min, int k_max) {
+  const Scheme scheme = find_preset(var.preset)->scheme();
+  RunResult r;
+  ZeroNoise<double> noise;
+  for (int k = k_min; k <= k_max; ++k) {
+    StepParams par;
+    par.h = std::ldexp(1.0, -k);
+    par.gamma = gamma;
+    par.T_c = 0.0;
+    par.beta_curl = beta;
+    apply_variants(par, var.v);
+    Stepper<double> stepper(scheme, par);
+    Mat<double> z = s.z0, p = s.p0;
+    const long n = std::lround(t_end / par.h);
+    for (long i = 0; i < n; ++i) stepper.step(z, p, field, noise);
+    r.z.push_back(z), r.p.push_back(p);
+  }
+  return r;
+}
+
+// Least-squares slope of log2 e against log2 h over the given points (NaN with fewer than 3).
+double lsq_slope(const std::vector<std::pair<double, double>>& pts) {
+  if (pts.size() < 3) return std::nan("");
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (const auto& [x, y] : pts) sx += x, sy += y, sxx += x * x, sxy += x * y;
+  const double n = double(pts.size());
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
+double velocity_error(const Mat<double>& z, const Mat<double>& p, const Mat<double>& zr, const Mat<double>& pr) {
+  double e = 0;
+  for (Index b = 0; b < z.rows(); ++b) {
+    const double g = std::pow(0.5 * (1 - z.row(b).squaredNorm()), 2);
+    const double gr = std::pow(0.5 * (1 - zr.row(b).squaredNorm()), 2);
+    e = std::max(e, (g * p.row(b) - gr * pr.row(b)).norm());
+  }
+  return e;
+}
+
+struct OrderRow {
+  std::string field, config, system;
+  Variant var;
+  double order_lsq = 0, order_finest = 0, error_finest = 0, error_coarsest = 0;
+  int fit_points = 0;
+};
+
+// ---- figures ----
+
+Figure error_figure(const std::string& title, const fs::path& csv) {
+  Figure f;
+  f.title = title;
+  f.x = {"step size h", "time units", true, {}, {}};
+  f.y = {"error max_b |z_h(t_end) - z_ref(t_end)|", "dimensionless", true, {}, {}};
+  f.key = "bottom right";
+  (void)csv;
+  return f;
+}
+
+void add_slopes(Figure& f, double h0, double e0) {
+  f.slopes.push_back({1, h0, e0, "slope 1"});
+  f.slopes.push_back({2, h0, e0 / 8, "slope 2"});
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Config cfg;
+  cfg.weights = (source_dir() / "results" / "model" / "default.weights.safetensors").string();
+  const StudyOptions opt = parse_cli(
+      argc, argv, "convergence",
+      "Strong error at a fixed time against SUNDIALS reference solutions (T_c = 0) for h = 2^-k: every "
+      "preset, drift, rotation, continuous model (stated, hamiltonian) and field (analytic and the world "
+      "model); observed orders and the system each scheme converges to",
+      [&](CLI::App& app) {
+        app.add_option("--weights", cfg.weights, "world-model weights (safetensors with config)")->capture_default_str();
+        app.add_option("--k-max", cfg.k_max, "finest step 2^-k on the analytic fields")->capture_default_str()->check(CLI::Range(3, 16));
+        app.add_option("--wm-k-max", cfg.wm_k_max, "finest step 2^-k on the world model")->capture_default_str()->check(CLI::Range(3, 16));
+        app.add_option("--gamma", cfg.gamma, "friction")->capture_default_str()->check(CLI::NonNegativeNumber);
+        app.add_option("--wm-chart", cfg.wm_chart, "world model's fixed chart: -1 uniform weights, else one-hot")->capture_default_str();
+        app.add_option("--wm-action", cfg.wm_action, "world model's fixed action (every component)")->capture_default_str();
+      });
+  return guarded("convergence", [&] {
+    if (opt.quick) {
+      cfg.k_max = 6;
+      cfg.wm_k_max = 5;
+      cfg.batch = 4;
+      cfg.wm_batch = 2;
+      cfg.rtol = 1e-10, cfg.atol = 1e-11;
+      cfg.fit_h_max = 0.25;
+    }
+    // Fields. The world model is loaded once and shared (evaluation is const).
+    const WorldModel<double> model = load_world_model(cfg.weights);
+    const ModelConfig& mc = model.config();
+    std::vector<std::unique_ptr<Field<double>>> fields;
+    std::vector<double> betas;
+    for (const FieldCase& fc : cfg.fields) {
+      if (fc.world_model) {
+        const Mat<double> rw = fits::chart_weights_row(mc.num_charts, cfg.wm_chart);
+        const Mat<double> a = Mat<double>::Constant(1, mc.action_dim, cfg.wm_action);
+        fields.push_back(std::make_unique<fits::FixedContextModelField<double>>(model, rw, a));
+        betas.push_back(mc.use_boris ? mc.beta_curl : 0.0);
+      } else {
+        fields.push_back(fields::make_field<double>(fc.spec, cfg.dim));
+        betas.push_back(cfg.beta_curl);
+      }
+    }
+    const size_t nf = cfg.fields.size();
+    std::vector<Start> starts;
+    for (size_t f = 0; f < nf; ++f) {
+      const bool wm = cfg.fields[f].world_model;
+      starts.push_back(make_start(wm ? cfg.wm_batch : cfg.batch, fields[f]->dim(), cfg.r_min, cfg.r_max, cfg.speed,
+                                  derive_seed(opt.seed, f)));
+    }
+    auto t_end_of = [&](size_t f) { return cfg.fields[f].world_model ? cfg.wm_t_end : cfg.t_end; };
+    auto k_max_of = [&](size_t f) { return cfg.fields[f].world_model ? cfg.wm_k_max : cfg.k_max; };
+
+    // Work items: (field, variant).
+    struct Item {
+      size_t field;
+      Variant var;
+    };
+    std::vector<Item> items;
+    const std::vector<std::string> all = preset_names();
+    for (size_t f = 0; f < nf; ++f) {
+      const bool curl = fields[f]->has_curl();
+      if (cfg.fields[f].world_model) {
+        for (const Variant& v : sweep(all, false))
+          if (v.is_default) items.push_back({f, v});
+        for (const Variant& v : sweep({"BAOAB", "seed"}, curl))
+          if (!v.is_default) items.push_back({f, v});
+      } else {
+        for (const Variant& v : sweep(all, curl)) items.push_back({f, v});
+      }
+    }
+    const size_t n_refs = nf * kSystems.size();
+    Progress progress("convergence", n_refs + items.size());
+
+    std::vector<Reference> refs(n_refs);
+    parallel_for(n_refs, opt.threads, [&](size_t i) {
+      const size_t f = i / kSystems.size(), s = i % kSystems.size();
+      refs[i] = solve_reference(*fields[f], kSystems[s], cfg.gamma, betas[f], starts[f], t_end_of(f), cfg.rtol, cfg.atol);
+      progress.advance();
+    });
+    std::vector<RunResult> runs(items.size());
+    parallel_for(items.size(), opt.threads, [&](size_t i) {
+      const Item& it = items[i];
+      runs[i] = run_scheme(it.var, *fields[it.field], cfg.gamma, betas[it.field], starts[it.field],
+                           t_end_of(it.field), cfg.k_min, k_max_of(it.field));
+      progress.advance();
+    });
+
+    OutputDir out(opt.out_dir);
+    const CsvHeader header = make_header(opt, cfg.json());
+
+    // References: accuracy floor and the radius range the trajectories stay in.
+    CsvWriter rcsv(out.path("references.csv"), header,
+                   {"field", "spec", "system", "t_end", "batch", "floor", "r_min", "r_max", "rhs_evals"});
+    for (size_t f = 0; f < nf; ++f)
+      for (size_t s = 0; s < kSystems.size(); ++s) {
+        const Reference& r = refs[f * kSystems.size() + s];
+        rcsv.row({cfg.fields[f].key, fields[f]->name(), kSystems[s].name, t_end_of(f), Index(starts[f].z0.rows()),
+                  r.floor, r.r_min, r.r_max, r.rhs_evals});
+      }
+    rcsv.close();
+
+    // Errors: one row per (field, configuration, system, h).
+    CsvWriter ecsv(out.path("errors.csv"), header,
+                   {"field", "config", "preset", "drift", "rotation", "factors", "default", "system", "k", "h",
+                    "steps", "error", "velocity_error", "order_halving"});
+    std::vector<OrderRow> orders;
+    for (size_t i = 0; i < items.size(); ++i) {
+      const Item& it = items[i];
+      const size_t f = it.field;
+      for (size_t s = 0; s < kSystems.size(); ++s) {
+        const Reference& r = refs[f * kSystems.size() + s];
+        OrderRow o{cfg.fields[f].key, it.var.label(), kSystems[s].name, it.var};
+        std::vector<std::pair<double, double>> pts;
+        double prev = std::nan("");
+        const double floor = std::max(r.floor, 1e-15) * cfg.fit_floor_factor;
+        for (size_t j = 0; j < runs[i].z.size(); ++j) {
+          const int k = cfg.k_min + int(j);
+          const double h = std::ldexp(1.0, -k);
+          const double e = (runs[i].z[j] - r.z).rowwise().norm().maxCoeff();
+          const double ev = velocity_error(runs[i].z[j], runs[i].p[j], r.z, r.p);
+          const double local = std::isnan(prev) ? std::nan("") : std::log2(prev / e);
+          ecsv.row({o.field, o.config, it.var.preset, to_string(it.var.v.drift), to_string(it.var.v.rotation),
+                    to_string(it.var.v.factors), it.var.is_default, o.system, k, h, std::lround(t_end_of(f) / h), e, ev,
+                    local});
+          if (h <= cfg.fit_h_max * (1 + 1e-12) && e > floor) pts.emplace_back(std::log2(h), std::log2(e));
+          if (j == 0) o.error_coarsest = e;
+          o.error_finest = e;
+          o.order_finest = local;
+          prev = e;
+        }
+        o.order_lsq = lsq_slope(pts);
+        o.fit_points = int(pts.size());
+        orders.push_back(o);
+      }
+    }
+    ecsv.close();
+
+    // Orders: one row per (field, configuration, system), and which system each converges to.
+    // The limit is the nearest system at the finest h, provided the error still decreases there
+    // (finest halving order > 1/2); otherwise the configuration converges to nothing.
+    std::map<std::pair<std::string, std::string>, std::string> converges_to;  // (field, config) -> system
+    std::map<std::pair<std::string, std::string>, std::string> nearest;
+    for (size_t i = 0; i < orders.size(); i += kSystems.size()) {
+      size_t best = i;
+      for (size_t s = i; s < i + kSystems.size(); ++s)
+        if (orders[s].error_finest < orders[best].error_finest) best = s;
+      nearest[{orders[i].field, orders[i].config}] = orders[best].system;
+      converges_to[{orders[i].field, orders[i].config}] = orders[best].order_finest > 0.5 ? orders[best].system : "none";
+    }
+    CsvWriter ocsv(out.path("orders.csv"), header,
+                   {"field", "config", "preset", "drift", "rotation", "factors", "default", "system", "order_lsq",
+                    "order_finest", "fit_points", "error_coarsest", "error_finest", "converges_to", "nearest",
+                    "is_nearest"});
+    for (const OrderRow& o : orders) {
+      const std::string lim = converges_to.at({o.field, o.config}), near = nearest.at({o.field, o.config});
+      ocsv.row({o.field, o.config, o.var.preset, to_string(o.var.v.drift), to_string(o.var.v.rotation),
+                to_string(o.var.v.factors), o.var.is_default, o.system, o.order_lsq, o.order_finest, o.fit_points,
+                o.error_coarsest, o.error_finest, lim, near, near == o.system});
+    }
+    ocsv.close();
+
+    // The paper's table: selected configurations, order against the system each converges to, per field.
+    auto order_of = [&](const std::string& field, const std::string& config, const std::string& system) {
+      for (const OrderRow& o : orders)
+        if (o.field == field && o.config == config && o.system == system) return o.order_lsq;
+      return std::nan("");
+    };
+    auto limit_of = [&](const std::string& config) {
+      // The system the configuration converges to on the analytic fields (unanimous, else "mixed").
+      std::string lim;
+      for (const FieldCase& fc : cfg.fields) {
+        const auto it = converges_to.find({fc.key, config});
+        if (it == converges_to.end() || fc.world_model) continue;
+        if (lim.empty()) lim = it->second;
+        else if (lim != it->second) return std::string("mixed");
+      }
+      return lim;
+    };
+    // The system whose error the table reports: the limit, or the nearest system when there is none.
+    auto shown_system = [&](const std::string& field, const std::string& config, const std::string& lim) {
+      if (lim != "none" && lim != "mixed") return lim;
+      const auto it = nearest.find({field, config});
+      return it == nearest.end() ? lim : it->second;
+    };
+    std::vector<std::string> table_configs;
+    for (const std::string& p : all) table_configs.push_back(p);
+    auto with = [&](const std::string& preset, auto set) {
+      Variant x{preset, find_preset(preset)->variants, false};
+      set(x.v);
+      table_configs.push_back(x.label());
+    };
+    with("seed", [](SchemeVariants& v) { v.factors = MetricFactors::Exact; });
+    with("seed", [](SchemeVariants& v) { v.drift = DriftVariant::Geodesic, v.factors = MetricFactors::Exact; });
+    with("BAOAB", [](SchemeVariants& v) { v.drift = DriftVariant::Seed; });
+    with("BAOAB", [](SchemeVariants& v) { v.drift = DriftVariant::Exp; });
+    with("BAOAB", [](SchemeVariants& v) { v.drift = DriftVariant::Euclidean; });
+    // Rotation variants matter only where there is a curl: their own table, on the curl fields.
+    std::vector<std::string> rotation_configs;
+    for (const std::string& p : {std::string("BAOAB"), std::string("seed")})
+      for (RotationVariant r : kRotations) {
+        Variant x{p, find_preset(p)->variants, false};
+        x.v.rotation = r;
+        x.is_default = r == x.v.rotation && r == find_preset(p)->variants.rotation;
+        rotation_configs.push_back(x.label());
+      }
+    {
+      CsvHeader th = header;
+      th.extra.emplace_back("digits", "2");
+      std::vector<std::string> cols = {"scheme", "converges_to"};
+      for (const FieldCase& fc : cfg.fields) cols.push_back(fc.key);
+      CsvWriter t(out.path("table_orders.csv"), th, cols);
+      for (const std::string& c : table_configs) {
+        const std::string lim = limit_of(c);
+        std::vector<Cell> row = {c, lim == "none" ? "none (nearest: " + shown_system("harmonic", c, lim) + ")" : lim};
+        for (const FieldCase& fc : cfg.fields) {
+          const auto it = converges_to.find({fc.key, c});
+          row.push_back(it == converges_to.end() ? std::nan("") : order_of(fc.key, c, shown_system(fc.key, c, lim)));
+        }
+        t.row(row);
+      }
+      t.close();
+    }
+    {
+      CsvHeader th = header;
+      th.extra.emplace_back("digits", "2");
+      std::vector<std::string> cols = {"scheme", "converges_to"};
+      for (const FieldCase& fc : cfg.fields)
+        if (fields[&fc - cfg.fields.data()]->has_curl()) cols.push_back(fc.key);
+      CsvWriter t(out.path("table_rotation_orders.csv"), th, cols);
+      for (const std::string& c : rotation_configs) {
+        const std::string lim = limit_of(c);
+        std::vector<Cell> row = {c, lim == "none" ? "none (nearest: " + shown_system("curl_one", c, lim) + ")" : lim};
+        for (size_t f = 0; f < nf; ++f)
+          if (fields[f]->has_curl()) row.push_back(order_of(cfg.fields[f].key, c, shown_system(cfg.fields[f].key, c, lim)));
+        t.row(row);
+      }
+      t.close();
+    }
+
+    // Summary.
+    Summary sum;
+    auto o_of = [&](const std::string& field, const std::string& config, const std::string& system) {
+      return order_of(field, config, system);
+    };
+    auto err_of = [&](const std::string& field, const std::string& config, const std::string& system) {
+      for (const OrderRow& o : orders)
+        if (o.field == field && o.config == config && o.system == system) return o.error_finest;
+      return std::nan("");
+    };
+    // Median order of a configuration against a system over the analytic fields.
+    auto median_order = [&](const std::string& config, const std::string& system) {
+      std::vector<double> v;
+      for (const FieldCase& fc : cfg.fields)
+        if (!fc.world_model) {
+          const double o = o_of(fc.key, config, system);
+          if (std::isfinite(o)) v.push_back(o);
+        }
+      if (v.empty()) return std::nan("");
+      std::sort(v.begin(), v.end());
+      return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+    };
+    const std::string seed_exact = table_configs[all.size()];
+    const std::string seed_geo = table_configs[all.size() + 1];
+    const std::string baoab_seed_drift = table_configs[all.size() + 2];
+    const std::string baoab_naive = rotation_configs[4];
+    const int kmax = cfg.k_max;
+    sum.add("h_finest", std::ldexp(1.0, -kmax), "finest step on the analytic fields", 3);
+    sum.add("k_finest", kmax, "finest step exponent k (h = 2^-k) on the analytic fields", 3);
+    for (const std::string& p : {std::string("BAOAB"), std::string("ABOBA"), std::string("OBABO"), std::string("BABO"),
+                                 std::string("VV"), std::string("BAOAB-strang")}) {
+      std::string key = p;
+      std::replace(key.begin(), key.end(), '-', '_');
+      std::transform(key.begin(), key.end(), key.begin(), [](unsigned char c) { return std::tolower(c); });
+      sum.add(key + "_order", median_order(p, "hamiltonian"),
+              p + ": median least-squares order against the Hamiltonian model over the analytic fields", 3);
+    }
+    sum.add("baoab_wm_order", o_of("world_model", "BAOAB", "hamiltonian"),
+            "BAOAB: least-squares order against the Hamiltonian model on the world model", 3);
+    sum.add("seed_wm_error_finest_stated_scaled", err_of("world_model", "seed", "stated-force1.5"),
+            "seed: world-model error at the finest h against the stated model with force x1.5", 3);
+    sum.add("seed_limit", limit_of("seed"), "the system the seed preset converges to (analytic fields)");
+    // The seed step with the reference factors: the error against its nearest system is smallest at
+    // some h and grows like 1/h below it (the O(1e-5) epsilons of every step accumulate).
+    auto seed_curve = [&](const std::string& field) {
+      const std::string sys = shown_system(field, "seed", converges_to.at({field, "seed"}));
+      double best_e = 1e300, best_h = 0, finest_order = 0;
+      for (const OrderRow& o : orders)
+        if (o.field == field && o.config == "seed" && o.system == sys) finest_order = o.order_finest;
+      const size_t i0 = [&] {
+        for (size_t i = 0; i < items.size(); ++i)
+          if (cfg.fields[items[i].field].key == field && items[i].var.label() == "seed") return i;
+        return items.size();
+      }();
+      const size_t f = items[i0].field;
+      const Reference& r = refs[f * kSystems.size() + size_t(std::find_if(kSystems.begin(), kSystems.end(), [&](const System& x) { return x.name == sys; }) - kSystems.begin())];
+      for (size_t j = 0; j < runs[i0].z.size(); ++j) {
+        const double e = (runs[i0].z[j] - r.z).rowwise().norm().maxCoeff();
+        if (e < best_e) best_e = e, best_h = std::ldexp(1.0, -(cfg.k_min + int(j)));
+      }
+      return std::make_tuple(best_h, best_e, finest_order);
+    };
+    {
+      const auto [h_min, e_min, o_fin] = seed_curve("harmonic");
+      sum.add("seed_best_h", h_min, "seed (reference factors), harmonic field: the h of the smallest error", 3);
+      sum.add("seed_best_error", e_min, "seed (reference factors), harmonic field: the smallest error over h", 3);
+      sum.add("seed_finest_halving_order", o_fin, "seed (reference factors), harmonic field: order of the finest halving", 3);
+      const auto [wh, we, wo] = seed_curve("world_model");
+      sum.add("seed_wm_best_h", wh, "seed (reference factors), world model: the h of the smallest error", 3);
+      sum.add("seed_wm_best_error", we, "seed (reference factors), world model: the smallest error over h", 3);
+      sum.add("seed_wm_finest_halving_order", wo, "seed (reference factors), world model: order of the finest halving", 3);
+      sum.add("seed_nearest", shown_system("harmonic", "seed", "none"), "the system the seed preset comes closest to");
+    }
+    sum.add("seed_harmonic_error_finest", err_of("harmonic", "seed", "stated-force1.5"),
+            "seed (reference factors): harmonic-field error at the finest h against the stated model x1.5", 3);
+    sum.add("seed_harmonic_error_coarse_ref", [&] {
+      for (const OrderRow& o : orders)
+        if (o.field == "harmonic" && o.config == "seed" && o.system == "stated-force1.5") return o.error_coarsest;
+      return std::nan("");
+    }(), "seed (reference factors): harmonic-field error at the coarsest h against the stated model x1.5", 3);
+    sum.add("seed_exact_limit", limit_of(seed_exact), "the system the seed preset with exact factors converges to");
+    sum.add("seed_exact_order", median_order(seed_exact, limit_of(seed_exact)),
+            "seed with exact factors: median order against the system it converges to", 3);
+    sum.add("seed_exact_order_unscaled", median_order(seed_exact, "stated"),
+            "seed with exact factors: median slope against the unscaled stated model", 3);
+    sum.add("seed_exact_error_unscaled", err_of("harmonic", seed_exact, "stated"),
+            "seed with exact factors: harmonic-field error at the finest h against the unscaled stated model", 3);
+    sum.add("seed_geodesic_limit", limit_of(seed_geo), "the system seed with the geodesic drift converges to");
+    sum.add("seed_geodesic_order", median_order(seed_geo, limit_of(seed_geo)),
+            "seed with the geodesic drift and exact factors: median order against its limit", 3);
+    sum.add("baoab_seed_drift_limit", limit_of(baoab_seed_drift), "the system BAOAB with the seed drift converges to");
+    sum.add("baoab_seed_drift_order", median_order(baoab_seed_drift, limit_of(baoab_seed_drift)),
+            "BAOAB with the seed drift: median order against its limit", 3);
+    sum.add("baoab_seed_drift_order_hamiltonian", median_order(baoab_seed_drift, "hamiltonian"),
+            "BAOAB with the seed drift: median slope against the Hamiltonian model", 3);
+    sum.add("baoab_naive_order_curl", o_of("curl_multi", baoab_naive, "hamiltonian"),
+            "BAOAB with the naive rotation: order on the multi-plane curl field", 3);
+    sum.add("baoab_naive_order_wm", o_of("world_model", baoab_naive, "hamiltonian"),
+            "BAOAB with the naive rotation: order on the world model", 3);
+    double floor_max = 0;
+    for (size_t f = 0; f < nf; ++f)
+      for (size_t s = 0; s < kSystems.size(); ++s) floor_max = std::max(floor_max, refs[f * kSystems.size() + s].floor);
+    sum.add("reference_floor", floor_max, "largest |z| difference between cvode-adams and arkode-erk references", 2);
+    sum.add("configurations", Index(items.size()), "scheme configurations x fields run");
+    sum.write(out, header);
+
+    // Figures, drawn from the staged CSVs.
+    const fs::path ecsv_path = out.path("errors.csv");
+    const double h_ref = 0.0625;
+    auto e_at = [&](const std::string& field, const std::string& config, const std::string& system) {
+      const CsvTable t = CsvTable::read(ecsv_path).where("field", field).where("config", config).where("system", system);
+      const std::vector<double> h = t.numbers("h"), e = t.numbers("error");
+      double best = e.front(), dist = 1e300;
+      for (size_t i = 0; i < h.size(); ++i)
+        if (std::abs(std::log(h[i] / h_ref)) < dist) dist = std::abs(std::log(h[i] / h_ref)), best = e[i];
+      return best;
+    };
+    for (size_t f = 0; f < nf; ++f) {
+      const std::string& key = cfg.fields[f].key;
+      Figure fig = error_figure("presets (default variants) on " + fields[f]->name() +
+                                ", each against the system it converges to", ecsv_path);
+      for (const std::string& p : all) {
+        const std::string lim = converges_to.at({key, p}), sys = shown_system(key, p, lim);
+        fig.series.push_back({ecsv_path, "h", "error", {{"field", key}, {"config", p}, {"system", sys}}, "",
+                              p + " vs " + sys + (lim == "none" ? " (no convergence)" : ""), Style::linespoints});
+      }
+      add_slopes(fig, h_ref, e_at(key, "BAOAB", "hamiltonian") * 4);
+      render(fig, out.path("presets_" + key));
+    }
+    {
+      Figure fig = error_figure("seed preset against the continuous systems with friction (harmonic field)", ecsv_path);
+      for (const std::string& c : {std::string("seed"), seed_exact})
+        for (const System& s : kSystems)
+          if (!s.frictionless) fig.series.push_back({ecsv_path, "h", "error", {{"field", "harmonic"}, {"config", c}, {"system", s.name}}, "",
+                                c + " vs " + s.name, Style::linespoints});
+      add_slopes(fig, h_ref, e_at("harmonic", seed_exact, "stated-force1.5") * 2);
+      fig.key = "outside below";
+      render(fig, out.path("seed_systems"));
+    }
+    for (const std::string sys : {"hamiltonian", "stated"}) {
+      Figure fig = error_figure("BAOAB with each drift variant (harmonic field), against the " + sys + " model", ecsv_path);
+      for (DriftVariant d : kDrifts) {
+        Variant x{"BAOAB", find_preset("BAOAB")->variants, false};
+        x.v.drift = d;
+        x.is_default = d == find_preset("BAOAB")->variants.drift;
+        fig.series.push_back({ecsv_path, "h", "error", {{"field", "harmonic"}, {"config", x.label()}, {"system", sys}}, "",
+                              "drift " + to_string(d), Style::linespoints});
+      }
+      add_slopes(fig, h_ref, e_at("harmonic", "BAOAB", "hamiltonian") * 4);
+      render(fig, out.path("drifts_" + sys));
+    }
+    for (const std::string field : {"curl_multi", "world_model"}) {
+      Figure fig = error_figure("BAOAB with each rotation variant (" + field + "), against the Hamiltonian model", ecsv_path);
+      for (RotationVariant r : kRotations) {
+        Variant x{"BAOAB", find_preset("BAOAB")->variants, false};
+        x.v.rotation = r;
+        x.is_default = r == find_preset("BAOAB")->variants.rotation;
+        fig.series.push_back({ecsv_path, "h", "error", {{"field", field}, {"config", x.label()}, {"system", "hamiltonian"}},
+                              "", "rotation " + to_string(r), Style::linespoints});
+      }
+      add_slopes(fig, h_ref, e_at(field, "BAOAB", "hamiltonian") * 4);
+      render(fig, out.path("rotations_" + field));
+    }
+    for (const auto& name : out.commit()) std::cout << (opt.out_dir / name).string() << '\n';
+  });
+}
