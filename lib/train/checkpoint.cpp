@@ -11,7 +11,7 @@ namespace cwm::train {
 void save_checkpoint(const std::string& path, WorldModelParams<double>& w, const ModelConfig& c, const Adam& adam,
                      const TrainState& s) {
   io::File f = state_dict(w, c);
-  adam.save(f);
+  adam.save(f, kOptimizerPrefix);
   f.metadata["train_state"] =
       nlohmann::json{{"epochs_done", s.epochs_done}, {"noise_calls", s.noise_calls}, {"run", s.run}}.dump();
   io::write_atomic(path, f);
@@ -20,8 +20,6 @@ void save_checkpoint(const std::string& path, WorldModelParams<double>& w, const
 Checkpoint load_checkpoint(const std::string& path) {
   Checkpoint k;
   k.file = io::read(path);
-  k.config = config_from_metadata(k.file, path);
-  k.params = params_from_state_dict(k.file, k.config, path);
   const auto it = k.file.metadata.find("train_state");
   if (it == k.file.metadata.end()) throw InputError(path + ": not a training checkpoint (no __metadata__.train_state)");
   try {
@@ -32,6 +30,12 @@ Checkpoint load_checkpoint(const std::string& path) {
   } catch (const nlohmann::json::exception&) {
     throw InputError(path + ": malformed __metadata__.train_state");
   }
+  k.config = config_from_metadata(k.file, path);
+  io::File weights;  // the state dict alone (the reader rejects tensors it does not know)
+  weights.metadata = k.file.metadata;
+  for (const auto& [name, t] : k.file.tensors)
+    if (name.rfind(kOptimizerPrefix, 0) != 0) weights.tensors[name] = t;
+  k.params = params_from_state_dict(weights, k.config, path);
   if (k.state.epochs_done < 0) throw InputError(path + ": negative epoch count in the checkpoint");
   return k;
 }

@@ -1,8 +1,10 @@
 // Training checkpoints: everything a run needs to continue exactly, in one safetensors file
 // written atomically (a crash leaves the previous checkpoint intact):
-//   - the model's state dict under the PyTorch names, with __metadata__.config (so the file is
-//     also a weights file `cwm info` / `cwm rollout --weights` accept), _u buffers included;
-//   - the Adam state (train/adam.hpp);
+//   - the model's state dict under the PyTorch names, with __metadata__.config, _u buffers
+//     included;
+//   - the Adam state (train/adam.hpp) under the prefix "adam." (the weights readers reject
+//     tensors they do not know, so a checkpoint is not itself a weights file: the trainer writes
+//     the final weights separately);
 //   - __metadata__.train_state: epochs done, the thermostat noise counter, and the run's identity
 //     (mode, batch size, seed, loss weights, evaluation subset, data fingerprint) that a resumed
 //     run must share for its continuation to be exact.
@@ -18,6 +20,8 @@
 #include "train/adam.hpp"
 
 namespace cwm::train {
+
+inline constexpr const char* kOptimizerPrefix = "adam.";
 
 struct TrainState {
   int epochs_done = 0;

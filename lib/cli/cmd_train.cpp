@@ -1,0 +1,115 @@
+// cwm train: Phase-2 training of the world model on latent sequences (train/trainer.hpp).
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.hpp"
+#include "data/latent_dataset.hpp"
+#include "losses/loss_config.hpp"
+#include "model/model_io.hpp"
+#include "train/checkpoint.hpp"
+#include "train/progress_bar.hpp"
+#include "train/trainer.hpp"
+
+namespace cwm::cli {
+
+namespace {
+
+std::string stem_of(const std::string& path) {
+  const std::string ext = ".safetensors";
+  if (path.size() > ext.size() && path.compare(path.size() - ext.size(), ext.size(), ext) == 0)
+    return path.substr(0, path.size() - ext.size());
+  return path;
+}
+
+std::function<int()> add_train(CLI::App& app) {
+  struct Opts {
+    std::string data, config, init, out, resume, checkpoint, log, loss_config, mode = "rollout";
+    int epochs = 0;
+    Index batch = 32;
+    double lr = 1e-3, clip = 1.0;
+    uint64_t seed = 0;
+    Index eval_sequences = 256;
+    bool no_progress = false, quiet = false;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* s = app.add_subcommand("train", "Phase-2 training of the world model (rollout or geodesic-diffusion loss)");
+  s->add_option("--data", o->data, "training data: z_all [S,T,D], rw_all [S,T,K], K_all [S,T] I64, actions [S,T,A], chart_centers [K,D]")
+      ->required();
+  s->add_option("--config", o->config, "model configuration JSON file")->required();
+  s->add_option("--init", o->init, "initial weights (default: fresh initialisation from --seed)");
+  s->add_option("--epochs", o->epochs, "total number of epochs")->required();
+  s->add_option("--batch", o->batch, "mini-batch size (sequences)")->capture_default_str();
+  s->add_option("--lr", o->lr, "Adam learning rate (chart centers: 0.1x, frozen in Phase 2)")->capture_default_str();
+  s->add_option("--mode", o->mode, "loss: rollout (Phase-2 rollout loss) or diffusion (geodesic diffusion)")
+      ->check(CLI::IsMember({"rollout", "diffusion"}))
+      ->capture_default_str();
+  s->add_option("--seed", o->seed, "seed of the initialisation, the batch order and the thermostat draws")->capture_default_str();
+  s->add_option("--out", o->out, "trained weights (safetensors state dict with __metadata__.config)")->required();
+  s->add_option("--resume", o->resume, "continue exactly from a checkpoint of this run");
+  s->add_option("--checkpoint", o->checkpoint, "checkpoint written every epoch (default: <out stem>.ckpt.safetensors)");
+  s->add_option("--log", o->log, "per-epoch CSV (default: <out stem>.train.csv)");
+  s->add_option("--loss-config", o->loss_config, "loss weights JSON (default: the reference's)");
+  s->add_option("--clip", o->clip, "gradient-norm clipping threshold (0: none)")->capture_default_str();
+  s->add_option("--eval-sequences", o->eval_sequences, "sequences in the per-epoch instrument subset")->capture_default_str();
+  s->add_flag("--no-progress", o->no_progress, "never draw the progress bar");
+  s->add_flag("--quiet", o->quiet, "no per-epoch lines on stdout");
+  return [o] {
+    if (!o->resume.empty() && !o->init.empty()) throw InputError("--resume and --init are exclusive (a checkpoint holds the weights)");
+    const ModelConfig c = parse_config_text(read_text_file(o->config), o->config);
+    train::TrainOptions t;
+    t.mode = train::parse_train_mode(o->mode);
+    t.epochs = o->epochs;
+    t.batch = o->batch;
+    t.seed = o->seed;
+    t.adam.lr = o->lr;
+    t.adam.max_grad_norm = o->clip;
+    t.eval_sequences = o->eval_sequences;
+    if (!o->loss_config.empty()) t.loss = parse_loss_config_text(read_text_file(o->loss_config), o->loss_config);
+    const std::string stem = stem_of(o->out);
+    t.checkpoint_path = o->checkpoint.empty() ? stem + ".ckpt.safetensors" : o->checkpoint;
+    t.log_path = o->log.empty() ? stem + ".train.csv" : o->log;
+    t.progress = !o->no_progress && train::stderr_is_terminal();
+    // Everything is validated before the first step: data, shapes against the model, options.
+    const data::LatentDataset ds = data::read_latent_dataset(o->data);
+    data::check_dataset_matches(ds, c, o->data);
+    std::ostream* out = o->quiet ? nullptr : &std::cout;
+    train::TrainResult r;
+    if (!o->resume.empty()) {
+      r = train::resume_training(o->resume, c, ds, t, out);
+    } else {
+      WorldModelParams<double> init =
+          o->init.empty() ? init_params(c, o->seed) : params_from_state_dict(io::read(o->init), c, o->init);
+      r = train::train_world_model(c, std::move(init), ds, t, out);
+    }
+    io::File f = state_dict(r.params, c);
+    f.metadata["training"] = nlohmann::json{{"mode", o->mode},
+                                            {"epochs", o->epochs},
+                                            {"batch", o->batch},
+                                            {"lr", o->lr},
+                                            {"clip", o->clip},
+                                            {"seed", o->seed},
+                                            {"init", o->init.empty() ? "fresh (seed)" : o->init},
+                                            {"data", o->data},
+                                            {"data_fingerprint", train::dataset_fingerprint(ds)},
+                                            {"loss_config", to_json(t.loss)}}
+                                 .dump();
+    for (const char* key : {"teacher", "teacher_spec", "teacher_options"})
+      if (ds.metadata.count(key)) f.metadata[std::string("data_") + key] = ds.metadata.at(key);
+    io::write_atomic(o->out, f);
+    if (out) {
+      *out << "trained weights written to " << o->out << " (checkpoint " << t.checkpoint_path << ", log " << t.log_path << ")\n";
+      if (!r.epochs.empty()) {
+        const auto& last = r.epochs.back();
+        *out << "final: loss " << last.train.at("total") << ", eval geodesic " << last.eval.geodesic;
+        if (r.initial) *out << " (initial " << r.initial->geodesic << ")";
+        *out << ", geo_miss " << last.eval.geo_miss << ", chart accuracy " << last.eval.chart_accuracy << "\n";
+      }
+    }
+    return 0;
+  };
+}
+
+const bool registered = register_command(180, add_train);
+}  // namespace
+
+}  // namespace cwm::cli

@@ -1,0 +1,243 @@
+#include "train/trainer.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <optional>
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+
+#include "grad/gradients.hpp"
+#include "integrators/noise.hpp"
+#include "losses/diffusion.hpp"
+#include "losses/phase2.hpp"
+#include "model/world_model.hpp"
+#include "train/batch_order.hpp"
+#include "train/checkpoint.hpp"
+#include "train/progress_bar.hpp"
+#include "train/training_log.hpp"
+
+namespace cwm::train {
+
+TrainMode parse_train_mode(const std::string& s) {
+  if (s == "rollout") return TrainMode::Rollout;
+  if (s == "diffusion") return TrainMode::Diffusion;
+  throw InputError("unknown training mode '" + s + "' (known: rollout, diffusion)");
+}
+const char* train_mode_name(TrainMode m) { return m == TrainMode::Rollout ? "rollout" : "diffusion"; }
+
+namespace {
+
+// The loss terms each mode's CSV records (the names of loss.phase2.* / loss.diffusion.* plus
+// the diffusion loss's diagnostics).
+const std::vector<std::string>& train_terms(TrainMode m) {
+  static const std::vector<std::string> rollout = {"total", "geodesic", "chart_transition", "momentum_reg",
+                                                   "energy_conservation", "hodge", "screened_poisson"};
+  static const std::vector<std::string> diffusion = {
+      "total",         "position",       "endpoint",      "momentum_target", "hodge_perp",
+      "energy_conservation", "chart_transition", "geo_miss", "chart_accuracy", "hodge_cons",
+      "hodge_sol",     "hodge_harm",     "mean_momentum", "mean_phi_eff",    "same_chart_frac"};
+  return m == TrainMode::Rollout ? rollout : diffusion;
+}
+
+void check_options(const TrainOptions& o, const data::LatentDataset& ds) {
+  if (o.epochs < 1) throw InputError("--epochs must be >= 1");
+  if (o.batch < 1) throw InputError("--batch must be >= 1");
+  if (o.eval_sequences < 1) throw InputError("the evaluation subset needs at least one sequence");
+  if (o.mode == TrainMode::Rollout && ds.T < 2) throw InputError("rollout training needs sequences of length >= 2");
+}
+
+nlohmann::json run_identity(const TrainOptions& o, const data::LatentDataset& ds) {
+  return {{"mode", train_mode_name(o.mode)},
+          {"batch", o.batch},
+          {"seed", o.seed},
+          {"eval_sequences", o.eval_sequences},
+          {"loss_config", to_json(o.loss)},
+          {"data_fingerprint", dataset_fingerprint(ds)}};
+}
+
+ModelConfig phase2_config(ModelConfig c) {
+  c.use_jump = false;  // design §8: no jumps in Phase 2
+  return c;
+}
+
+// One run in progress.
+struct Session {
+  const ModelConfig& saved_config;  // what the weights are saved with
+  const data::LatentDataset& ds;
+  const TrainOptions& o;
+  WorldModel<double> model;
+  Adam adam;
+  TrainState state;
+  Phase2Batch eval_batch;
+
+  Session(const ModelConfig& c, WorldModelParams<double> w, const data::LatentDataset& d, const TrainOptions& opts)
+      : saved_config(c), ds(d), o(opts), model(phase2_config(c), std::move(w)), adam(c, model.params(), opts.adam) {
+    std::vector<Index> rows;
+    for (Index s = 0; s < std::min(ds.S, o.eval_sequences); ++s) rows.push_back(s);
+    eval_batch = data::rollout_batch(ds, rows);
+  }
+};
+
+std::string short_number(double x) {
+  std::ostringstream s;
+  s << std::setprecision(4) << x;
+  return s.str();
+}
+
+void print_epoch(std::ostream& out, const EpochRecord& r, int epochs, TrainMode mode) {
+  out << "epoch " << r.epoch << "/" << epochs << "  loss " << short_number(r.train.at("total")) << " (";
+  bool first = true;
+  for (const std::string& t : train_terms(mode)) {
+    if (t == "total") continue;
+    out << (first ? "" : " ") << t << " " << short_number(r.train.at(t));
+    first = false;
+  }
+  out << ")  |g| " << short_number(r.grad_norm) << "  eval:";
+  for (const auto& [name, v] : r.eval.named()) out << " " << name << " " << short_number(v);
+  out << "  " << short_number(r.seconds) << " s\n" << std::flush;
+}
+
+std::vector<double> log_row(const EpochRecord& r, TrainMode mode, double lr) {
+  std::vector<double> row = {double(r.epoch), r.seconds, double(r.steps), lr, r.grad_norm, r.clipped_fraction};
+  for (const std::string& t : train_terms(mode)) row.push_back(r.train.at(t));
+  for (const auto& [name, v] : r.eval.named()) row.push_back(v);
+  return row;
+}
+
+double term_of(const LossResult& L, const std::string& name) {
+  const auto it = L.terms.find(name);
+  if (it == L.terms.end()) throw std::logic_error("the loss reports no term '" + name + "'");
+  return it->second;
+}
+
+TrainResult run(Session& s, std::ostream* out) {
+  const TrainOptions& o = s.o;
+  const data::LatentDataset& ds = s.ds;
+  TrainResult result;
+  std::optional<TrainingLog> log;
+  if (!o.log_path.empty())
+    log = s.state.epochs_done == 0 ? TrainingLog::create(o.log_path, log_columns(o.mode))
+                                   : TrainingLog::resume(o.log_path, log_columns(o.mode), s.state.epochs_done);
+  ProgressBar bar(o.progress);
+  Gradients grad(s.model.config(), s.model.params());
+  if (s.state.epochs_done == 0) {
+    // Epoch 0: the instruments of the initial model (centers bound), the reference point of the
+    // run; no loss terms yet (NaN in the log).
+    PhiloxNoise<double> eval_noise(o.seed ^ kEvalNoiseKey);
+    result.initial = evaluate_instruments(s.model, s.eval_batch, eval_noise);
+    if (log) {
+      std::vector<double> row(log->columns().size(), std::numeric_limits<double>::quiet_NaN());
+      row[0] = 0, row[1] = 0, row[2] = 0, row[3] = o.adam.lr;
+      const auto named = result.initial->named();
+      for (size_t i = 0; i < named.size(); ++i) row[row.size() - named.size() + i] = named[i].second;
+      log->append(row);
+    }
+    if (out) {
+      *out << "epoch 0/" << o.epochs << "  initial model  eval:";
+      for (const auto& [name, v] : result.initial->named()) *out << " " << name << " " << short_number(v);
+      *out << "\n" << std::flush;
+    }
+  }
+  for (int epoch = s.state.epochs_done + 1; epoch <= o.epochs; ++epoch) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto batches = mini_batches(epoch_permutation(o.seed, std::uint64_t(epoch), ds.S), o.batch);
+    EpochRecord rec;
+    rec.epoch = epoch;
+    for (const std::string& t : train_terms(o.mode)) rec.train[t] = 0;
+    double weight = 0;
+    long clipped = 0;
+    bar.start("epoch " + std::to_string(epoch) + "/" + std::to_string(o.epochs), long(batches.size()));
+    PhiloxNoise<double> noise(o.seed, s.state.noise_calls);
+    for (size_t bi = 0; bi < batches.size(); ++bi) {
+      const std::vector<Index>& rows = batches[bi];
+      LossResult L;
+      if (o.mode == TrainMode::Rollout) {
+        L = phase2_loss_and_grad(s.model, data::rollout_batch(ds, rows), o.loss, noise, &grad, SpectralMode::Train);
+      } else {
+        L = diffusion_loss_and_grad(s.model, data::diffusion_batch(ds, rows), o.loss, &grad, SpectralMode::Train);
+      }
+      const double total = term_of(L, "total");
+      if (!std::isfinite(total))
+        throw std::runtime_error("epoch " + std::to_string(epoch) + " batch " + std::to_string(bi + 1) +
+                                 ": non-finite loss (total = " + std::to_string(total) + "); the last checkpoint is epoch " +
+                                 std::to_string(s.state.epochs_done));
+      StepReport step;
+      try {
+        step = s.adam.step(s.model.mutable_params(), grad);
+      } catch (const std::runtime_error& e) {
+        throw std::runtime_error("epoch " + std::to_string(epoch) + " batch " + std::to_string(bi + 1) + ": " + e.what() +
+                                 "; the last checkpoint is epoch " + std::to_string(s.state.epochs_done));
+      }
+      s.model.prepare();
+      const double w = double(rows.size());
+      for (const std::string& t : train_terms(o.mode)) rec.train[t] += w * term_of(L, t);
+      weight += w;
+      rec.grad_norm += step.grad_norm;
+      clipped += step.clip_scale < 1.0;
+      bar.update(long(bi + 1), "loss " + short_number(total));
+    }
+    bar.finish();
+    for (auto& [t, v] : rec.train) v /= weight;
+    rec.grad_norm /= double(batches.size());
+    rec.clipped_fraction = double(clipped) / double(batches.size());
+    rec.steps = s.adam.steps();
+    s.state.noise_calls = noise.calls();
+    s.state.epochs_done = epoch;
+    PhiloxNoise<double> eval_noise(o.seed ^ kEvalNoiseKey);
+    rec.eval = evaluate_instruments(s.model, s.eval_batch, eval_noise);
+    rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    WorldModelParams<double> w = s.model.params();
+    if (!o.checkpoint_path.empty()) save_checkpoint(o.checkpoint_path, w, s.saved_config, s.adam, s.state);
+    if (log) log->append(log_row(rec, o.mode, o.adam.lr));
+    if (out) print_epoch(*out, rec, o.epochs, o.mode);
+    result.epochs.push_back(std::move(rec));
+  }
+  result.params = s.model.params();
+  return result;
+}
+
+}  // namespace
+
+std::vector<std::string> log_columns(TrainMode mode) {
+  std::vector<std::string> c = {"epoch", "seconds", "steps", "lr", "grad_norm", "clipped_fraction"};
+  for (const std::string& t : train_terms(mode)) c.push_back("train_" + t);
+  for (const auto& [name, v] : Instruments{}.named()) c.push_back("eval_" + name);
+  return c;
+}
+
+TrainResult train_world_model(const ModelConfig& c, WorldModelParams<double> init, const data::LatentDataset& ds,
+                              const TrainOptions& o, std::ostream* out) {
+  check_options(o, ds);
+  data::check_dataset_matches(ds, c, "training data");
+  Session s(c, std::move(init), ds, o);
+  s.model.bind_chart_centers(ds.chart_centers);
+  s.adam.freeze_chart_centers();
+  s.state.run = run_identity(o, ds);
+  return run(s, out);
+}
+
+TrainResult resume_training(const std::string& checkpoint, const ModelConfig& c, const data::LatentDataset& ds,
+                            const TrainOptions& o, std::ostream* out) {
+  check_options(o, ds);
+  data::check_dataset_matches(ds, c, "training data");
+  Checkpoint k = load_checkpoint(checkpoint);
+  if (to_json(k.config) != to_json(c))
+    throw InputError(checkpoint + ": the checkpoint's model configuration " + to_json_text(k.config) + " differs from --config's");
+  const nlohmann::json mine = run_identity(o, ds);
+  for (const auto& [key, value] : mine.items())
+    if (!k.state.run.contains(key) || k.state.run[key] != value)
+      throw InputError(checkpoint + ": the checkpoint was made with " + key + " = " +
+                       (k.state.run.contains(key) ? k.state.run[key].dump() : "?") + ", this run has " + value.dump());
+  if (k.state.epochs_done > o.epochs)
+    throw InputError(checkpoint + ": the checkpoint is at epoch " + std::to_string(k.state.epochs_done) + ", beyond --epochs " +
+                     std::to_string(o.epochs));
+  Session s(c, std::move(k.params), ds, o);
+  s.adam.load(k.file, kOptimizerPrefix);
+  s.state = k.state;
+  return run(s, out);
+}
+
+}  // namespace cwm::train
