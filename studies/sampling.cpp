@@ -1,0 +1,606 @@
+// sampling: the invariant law each scheme samples, against the exact one, as a function of dt.
+//
+// Part 1: the flat harmonic oscillator (metric flat, Phi = 1/2 omega^2 x^2, D = 1). Every scheme
+// is a linear map with additive Gaussian noise, s_{n+1} = M s_n + noise, so its stationary
+// covariance solves the discrete Lyapunov equation Sigma = M Sigma M^T + Q, solved here with
+// Eigen ((I - M (x) M) vec Sigma = vec Q) for any scheme string. With eta = h^2 omega^2 / 4 the
+// closed forms at the end of a step are (derivations in the paper section):
+//   BAOAB   <x^2> = kT / omega^2                 <p^2> = kT (1 - eta)
+//   ABOBA   <x^2> = kT / omega^2                 <p^2> = kT / (1 - eta)
+//   OBABO   <x^2> = kT / (omega^2 (1 - eta))     <p^2> = kT
+//   BABO    <x^2> = kT / (omega^2 (1 - eta))     <p^2> = kT
+//   seed    <x^2> = kT / (1.5 omega^2)           <p^2> = kT (1 - 4 eta / 3)
+// independent of gamma. The Lyapunov solution is checked against them, and long thermostatted
+// runs (independent replicas) are checked against both.
+//
+// Part 2: the Poincare ball (D = 3) with the hyperbolic harmonic well Phi = 1/2 kappa rho^2,
+// rho = 2 atanh|z| the geodesic distance from the origin. Its Boltzmann law
+// exp(-(Phi + 1/2 lambda^-2 |p|^2) / T) dz dp has the configurational marginal
+// lambda^D exp(-Phi / T) dz, i.e. in geodesic polar coordinates sinh^2(rho) exp(-rho^2 / (2 s^2))
+// d rho dOmega with s^2 = T / kappa, normalisable and in closed form (erf). (A harmonic well in
+// z, Phi = 1/2 omega^2 |z|^2, is bounded on the ball, and lambda^D exp(-Phi/T) is not integrable
+// near the boundary for any D >= 1: it has no Boltzmann law to compare with.) The study compares
+// the radius histogram with the exact bin probabilities, <rho^2> with its closed form, and the
+// kinetic temperature <lambda^-2 |p|^2> / D and configurational temperature
+// <|grad Phi|_g^2> / <Laplace-Beltrami Phi> (both equal T under the exact law) with T.
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <map>
+#include <numbers>
+#include <unsupported/Eigen/KroneckerProduct>
+
+#include "common/csv.hpp"
+#include "common/figure.hpp"
+#include "common/output_dir.hpp"
+#include "common/parallel.hpp"
+#include "common/progress.hpp"
+#include "common/provenance.hpp"
+#include "common/study_cli.hpp"
+#include "common/summary.hpp"
+#include "integrators/fields/analytic.hpp"
+#include "integrators/noise.hpp"
+#include "integrators/schemes/presets.hpp"
+#include "integrators/stepper.hpp"
+#include "integrators/substeps/variant_names.hpp"
+
+namespace {
+
+using namespace cwm;
+using namespace cwm::study;
+namespace fs = std::filesystem;
+
+const std::vector<std::string> kSchemes = {"BAOAB", "ABOBA", "OBABO", "BABO", "seed"};
+
+struct Config {
+  // Part 1.
+  double omega = 1.0, kT = 1.0, gamma = 1.0;
+  std::vector<double> flat_dts = {0.1, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5};
+  int flat_batch = 64;
+  long flat_steps = 20000, flat_burn = 1000;
+  // Part 2.
+  int dim = 3;
+  double kappa = 1.0, T = 0.5, ball_gamma = 1.0;
+  std::vector<double> ball_dts = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8};
+  int ball_batch = 16;
+  long ball_steps = 10000, ball_burn = 1000;
+  int bins = 40;                 // radius histogram bins on [0, r_hist_max)
+  double r_hist_max = 0.96;
+  double hist_dt = 0.4;          // the dt of the histogram figure
+  int replicas = 8;
+
+  nlohmann::json json() const {
+    return {{"omega", omega},           {"kT", kT},
+            {"gamma", gamma},           {"flat_dts", flat_dts},
+            {"flat_batch", flat_batch}, {"flat_steps", flat_steps},
+            {"flat_burn", flat_burn},   {"dim", dim},
+            {"kappa", kappa},           {"T", T},
+            {"ball_gamma", ball_gamma}, {"ball_dts", ball_dts},
+            {"ball_batch", ball_batch}, {"ball_steps", ball_steps},
+            {"ball_burn", ball_burn},   {"bins", bins},
+            {"r_hist_max", r_hist_max}, {"hist_dt", hist_dt},
+            {"replicas", replicas},     {"schemes", kSchemes},
+            {"min_length", 0.0}};
+  }
+};
+
+// ---- Part 1: the linear map and its stationary covariance ----
+
+struct LinearStep {
+  Eigen::Matrix2d M = Eigen::Matrix2d::Identity();
+  Eigen::Matrix2d Q = Eigen::Matrix2d::Zero();  // covariance of the noise added over one step
+};
+
+// The composed map of one step of `scheme` on (x, p) for Phi = 1/2 omega^2 x^2, flat metric:
+// A(tau) x += tau p; B(tau) p -= tau omega^2 x; O(tau) p = c1 p + c2 xi; R is the identity (no curl).
+LinearStep linear_step(const Scheme& scheme, double h, double omega, double gamma, double kT) {
+  LinearStep s;
+  for (const SubStep& st : scheme.steps) {
+    const double tau = st.fraction * h;
+    Eigen::Matrix2d L = Eigen::Matrix2d::Identity();
+    Eigen::Matrix2d W = Eigen::Matrix2d::Zero();
+    switch (st.op) {
+      case 'A': L(0, 1) = tau; break;
+      case 'B': L(1, 0) = -tau * omega * omega; break;
+      case 'O': {
+        const OUCoefficients c = ou_coefficients(gamma, tau, kT);
+        L(1, 1) = c.c1;
+        W(1, 1) = c.c2 * c.c2;
+        break;
+      }
+      case 'R': break;
+      default: throw std::invalid_argument(std::string("unknown sub-step '") + st.op + "'");
+    }
+    s.M = L * s.M;
+    s.Q = L * s.Q * L.transpose() + W;
+  }
+  return s;
+}
+
+// Sigma = M Sigma M^T + Q, by (I - M (x) M) vec Sigma = vec Q (column-major vec).
+Eigen::Matrix2d stationary_covariance(const LinearStep& s) {
+  const Eigen::Matrix4d K = Eigen::Matrix4d::Identity() - Eigen::Matrix4d(Eigen::kroneckerProduct(s.M, s.M));
+  const Eigen::Vector4d q = Eigen::Map<const Eigen::Vector4d>(s.Q.data());
+  const Eigen::Vector4d v = K.fullPivLu().solve(q);
+  return Eigen::Map<const Eigen::Matrix2d>(v.data());
+}
+
+// The closed forms (<x^2>, <p^2>) of the header.
+std::pair<double, double> closed_form(const std::string& scheme, double h, double omega, double kT) {
+  const double eta = h * h * omega * omega / 4, w2 = omega * omega;
+  if (scheme == "BAOAB") return {kT / w2, kT * (1 - eta)};
+  if (scheme == "ABOBA") return {kT / w2, kT / (1 - eta)};
+  if (scheme == "OBABO" || scheme == "BABO") return {kT / (w2 * (1 - eta)), kT};
+  if (scheme == "seed") return {kT / (1.5 * w2), kT * (1 - 4 * eta / 3)};
+  throw std::invalid_argument("no closed form for " + scheme);
+}
+
+// ---- Part 2: the hyperbolic harmonic well ----
+
+// Phi = 1/2 kappa rho^2, rho = 2 atanh|z|: grad Phi = kappa rho (2 / (1 - r^2)) z / r. rho / r is
+// smooth at the origin (2 (1 + r^2/3 + r^4/5 + ...)), so the force is too.
+template <class T>
+class HyperbolicWell final : public fields::AnalyticField<T> {
+ public:
+  HyperbolicWell(int dim, double kappa) : fields::AnalyticField<T>(dim), kappa_(kappa) {}
+  Mat<T> potential(const Mat<T>& z) const override {
+    Mat<T> phi(z.rows(), 1);
+    for (Index b = 0; b < z.rows(); ++b) {
+      const T rho = T(2) * atanh_(T(std::sqrt(z.row(b).squaredNorm())));
+      phi(b, 0) = T(0.5 * kappa_) * rho * rho;
+    }
+    return phi;
+  }
+  Mat<T> gradient(const Mat<T>& z) const override {
+    Mat<T> g(z.rows(), z.cols());
+    for (Index b = 0; b < z.rows(); ++b) {
+      const T r2 = z.row(b).squaredNorm();
+      g.row(b) = (T(kappa_) * rho_over_r(r2) * T(2) / (T(1) - r2)) * z.row(b);
+    }
+    return g;
+  }
+  std::string name() const override { return "hyperbolic-well:kappa=" + fields::format_param(kappa_); }
+
+ private:
+  static T rho_over_r(const T& r2) {
+    using std::sqrt;
+    if (r2 < T(1e-8)) return T(2) * (T(1) + r2 / T(3) + r2 * r2 / T(5));
+    const T r = sqrt(r2);
+    return T(2) * atanh_(r) / r;
+  }
+  double kappa_;
+};
+
+// The exact radial law in rho for D = 3: density sinh^2(rho) exp(-rho^2 / (2 s^2)) / Z.
+struct RadialLaw {
+  double s;  // s^2 = T / kappa
+  // int_0^R e^{+-2 rho - rho^2 / (2 s^2)} d rho = e^{2 s^2} s sqrt(pi/2) [erf((R -+ 2 s^2) / (s sqrt 2)) +- erf(2 s^2 / (s sqrt 2))]
+  double cdf_unnormalised(double R) const {
+    const double a = s * std::sqrt(std::numbers::pi / 2), e = std::exp(2 * s * s), k = s * std::sqrt(2.0);
+    const double plus = e * a * (std::erf((R - 2 * s * s) / k) + std::erf(2 * s * s / k));
+    const double minus = e * a * (std::erf((R + 2 * s * s) / k) - std::erf(2 * s * s / k));
+    const double gauss = a * std::erf(R / k);
+    return 0.25 * (plus + minus) - 0.5 * gauss;  // int_0^R (cosh(2 rho) - 1) / 2 e^{...}
+  }
+  double Z() const { return s * std::sqrt(2 * std::numbers::pi) / 4 * (std::exp(2 * s * s) - 1); }
+  double cdf(double R) const { return cdf_unnormalised(R) / Z(); }
+  double density(double rho) const { return std::pow(std::sinh(rho), 2) * std::exp(-rho * rho / (2 * s * s)) / Z(); }
+  // <rho^2> = (e^{2 s^2} (s^2 + 4 s^4) - s^2) / (e^{2 s^2} - 1).
+  double mean_rho2() const {
+    const double s2 = s * s, e = std::exp(2 * s2);
+    return (e * (s2 + 4 * s2 * s2) - s2) / (e - 1);
+  }
+};
+
+// ---- the runs ----
+
+struct Accum {
+  double x2 = 0, p2 = 0;         // flat: <x^2>, <p^2>; ball: <rho^2>, <lambda^-2 |p|^2> / D
+  double grad2 = 0, lap = 0;     // <|grad Phi|_g^2>, <Laplace-Beltrami Phi>
+  std::vector<double> hist;      // ball: radius histogram (fractions)
+  long samples = 0;
+  long clamped = 0;              // ball: samples at the projection radius
+};
+
+StepParams params_for(const std::string& scheme, double h, double gamma, double T, Metric metric) {
+  StepParams par;
+  par.h = h;
+  par.gamma = gamma;
+  par.T_c = T;
+  par.metric = metric;
+  apply_variants(par, find_preset(scheme)->variants);
+  return par;
+}
+
+Accum run_flat(const Config& cfg, const std::string& scheme, double h, std::uint64_t seed) {
+  const StepParams par = params_for(scheme, h, cfg.gamma, cfg.kT, Metric::Flat);
+  Stepper<double> stepper(find_preset(scheme)->scheme(), par);
+  const fields::HarmonicField<double> field(1, cfg.omega);
+  PhiloxNoise<double> noise(seed);
+  Mat<double> z(cfg.flat_batch, 1), p(cfg.flat_batch, 1);
+  noise.normal(z), noise.normal(p);  // start from the continuous law (omega = kT = 1 scale)
+  z *= std::sqrt(cfg.kT) / cfg.omega, p *= std::sqrt(cfg.kT);
+  Accum a;
+  for (long i = 0; i < cfg.flat_burn + cfg.flat_steps; ++i) {
+    stepper.step(z, p, field, noise);
+    if (i < cfg.flat_burn) continue;
+    for (Index b = 0; b < z.rows(); ++b) {
+      const double x = z(b, 0), q = p(b, 0);
+      a.x2 += x * x, a.p2 += q * q;
+      a.grad2 += std::pow(cfg.omega * cfg.omega * x, 2), a.lap += cfg.omega * cfg.omega;
+      ++a.samples;
+    }
+  }
+  a.x2 /= double(a.samples), a.p2 /= double(a.samples), a.grad2 /= double(a.samples), a.lap /= double(a.samples);
+  return a;
+}
+
+Accum run_ball(const Config& cfg, const std::string& scheme, double h, std::uint64_t seed) {
+  const StepParams par = params_for(scheme, h, cfg.ball_gamma, cfg.T, Metric::Poincare);
+  Stepper<double> stepper(find_preset(scheme)->scheme(), par);
+  const HyperbolicWell<double> field(cfg.dim, cfg.kappa);
+  PhiloxNoise<double> noise(seed);
+  const int D = cfg.dim;
+  Mat<double> z(cfg.ball_batch, D), p(cfg.ball_batch, D);
+  noise.normal(z), noise.normal(p);
+  // Start at geodesic radius ~ s in a random direction, momenta from N(0, T lambda^2).
+  const double s = std::sqrt(cfg.T / cfg.kappa);
+  for (Index b = 0; b < z.rows(); ++b) {
+    z.row(b) *= std::tanh(s / 2) / z.row(b).norm();
+    const double lam = 2 / (1 - z.row(b).squaredNorm());
+    p.row(b) *= std::sqrt(cfg.T) * lam;
+  }
+  Accum a;
+  a.hist.assign(cfg.bins, 0.0);
+  for (long i = 0; i < cfg.ball_burn + cfg.ball_steps; ++i) {
+    stepper.step(z, p, field, noise);
+    if (i < cfg.ball_burn) continue;
+    for (Index b = 0; b < z.rows(); ++b) {
+      const double r2 = z.row(b).squaredNorm(), r = std::sqrt(r2);
+      const double rho = 2 * std::atanh(r), g = std::pow((1 - r2) / 2, 2);
+      a.x2 += rho * rho;
+      a.p2 += g * p.row(b).squaredNorm() / D;
+      // |grad Phi|_g^2 = kappa^2 rho^2 (|grad rho|_g = 1); Laplace-Beltrami of 1/2 kappa rho^2 on
+      // H^D is kappa (1 + (D - 1) rho coth rho) (-> kappa D at the origin).
+      a.grad2 += cfg.kappa * cfg.kappa * rho * rho;
+      a.lap += cfg.kappa * (1 + (D - 1) * (rho < 1e-8 ? 1.0 : rho / std::tanh(rho)));
+      const int bin = int(r / cfg.r_hist_max * cfg.bins);
+      if (bin < cfg.bins) a.hist[bin] += 1;
+      if (r >= geom::kProjectRadius * (1 - 1e-12)) ++a.clamped;
+      ++a.samples;
+    }
+  }
+  const double n = double(a.samples);
+  a.x2 /= n, a.p2 /= n, a.grad2 /= n, a.lap /= n;
+  for (double& c : a.hist) c /= n;
+  return a;
+}
+
+struct Stat {
+  double mean = 0, se = 0;  // mean over replicas and its standard error
+};
+Stat stat(const std::vector<double>& v) {
+  Stat s;
+  for (double x : v) s.mean += x / double(v.size());
+  double ss = 0;
+  for (double x : v) ss += (x - s.mean) * (x - s.mean);
+  s.se = v.size() > 1 ? std::sqrt(ss / double(v.size() - 1) / double(v.size())) : std::nan("");
+  return s;
+}
+
+std::string key_of(const std::string& scheme) {
+  std::string k = scheme;
+  std::transform(k.begin(), k.end(), k.begin(), [](unsigned char c) { return std::tolower(c); });
+  return k;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Config cfg;
+  const StudyOptions opt = parse_cli(
+      argc, argv, "sampling",
+      "Configurational sampling error against dt for BAOAB, ABOBA, OBABO, BABO and seed: the flat harmonic "
+      "oscillator against the closed forms and the discrete Lyapunov equation, and the Poincare ball with "
+      "a hyperbolic harmonic well against its exact radial law; kinetic and configurational temperature",
+      [&](CLI::App& app) {
+        app.add_option("--replicas", cfg.replicas, "independent replicas per scheme and dt")
+            ->capture_default_str()
+            ->check(CLI::Range(2, 1000));
+        app.add_option("--flat-steps", cfg.flat_steps, "steps per flat replica after burn-in")->capture_default_str();
+        app.add_option("--ball-steps", cfg.ball_steps, "steps per ball replica after burn-in")->capture_default_str();
+      });
+  return guarded("sampling", [&] {
+    if (opt.quick) {
+      cfg.flat_dts = {0.25, 1.0};
+      cfg.ball_dts = {0.2, 0.4};
+      cfg.flat_steps = 2000, cfg.flat_burn = 200, cfg.flat_batch = 32;
+      cfg.ball_steps = 1000, cfg.ball_burn = 200, cfg.ball_batch = 8;
+      cfg.replicas = 3;
+    }
+    if (std::find(cfg.ball_dts.begin(), cfg.ball_dts.end(), cfg.hist_dt) == cfg.ball_dts.end())
+      cfg.hist_dt = cfg.ball_dts.back();
+
+    // Part 1, exact: Lyapunov against the closed forms.
+    struct Exact {
+      double x2, p2, x2_closed, p2_closed;
+    };
+    std::map<std::pair<std::string, double>, Exact> exact;
+    double closed_vs_lyapunov = 0;
+    for (const std::string& s : kSchemes)
+      for (double h : cfg.flat_dts) {
+        const Eigen::Matrix2d S = stationary_covariance(linear_step(find_preset(s)->scheme(), h, cfg.omega, cfg.gamma, cfg.kT));
+        const auto [cx, cp] = closed_form(s, h, cfg.omega, cfg.kT);
+        exact[{s, h}] = {S(0, 0), S(1, 1), cx, cp};
+        closed_vs_lyapunov = std::max({closed_vs_lyapunov, std::abs(S(0, 0) - cx) / cx, std::abs(S(1, 1) - cp) / cp});
+      }
+    if (!(closed_vs_lyapunov < 1e-10))
+      throw std::runtime_error("the closed forms disagree with the Lyapunov solution by " + format_double(closed_vs_lyapunov));
+
+    // Runs: (part, scheme, dt, replica), each on its own seed.
+    struct Item {
+      int part;
+      size_t scheme, dt;
+      int replica;
+    };
+    std::vector<Item> items;
+    for (size_t s = 0; s < kSchemes.size(); ++s) {
+      for (size_t d = 0; d < cfg.ball_dts.size(); ++d)
+        for (int r = 0; r < cfg.replicas; ++r) items.push_back({1, s, d, r});
+      for (size_t d = 0; d < cfg.flat_dts.size(); ++d)
+        for (int r = 0; r < cfg.replicas; ++r) items.push_back({0, s, d, r});
+    }
+    Progress progress("sampling", items.size());
+    std::vector<Accum> acc(items.size());
+    parallel_for(items.size(), opt.threads, [&](size_t i) {
+      const Item& it = items[i];
+      const std::uint64_t seed = derive_seed(opt.seed, (it.part * 64 + it.scheme) * 4096 + it.dt * 256 + it.replica);
+      acc[i] = it.part == 0 ? run_flat(cfg, kSchemes[it.scheme], cfg.flat_dts[it.dt], seed)
+                            : run_ball(cfg, kSchemes[it.scheme], cfg.ball_dts[it.dt], seed);
+      progress.advance();
+    });
+    auto replicas_of = [&](int part, size_t s, size_t d) {
+      std::vector<const Accum*> v;
+      for (size_t i = 0; i < items.size(); ++i)
+        if (items[i].part == part && items[i].scheme == s && items[i].dt == d) v.push_back(&acc[i]);
+      return v;
+    };
+
+    OutputDir out(opt.out_dir);
+    const CsvHeader header = make_header(opt, cfg.json());
+    Summary sum;
+
+    // Part 1 tables.
+    CsvWriter fr(out.path("flat_replicas.csv"), header, {"scheme", "dt", "replica", "x2", "p2", "T_kin", "T_conf"});
+    CsvWriter fc(out.path("flat.csv"), header,
+                 {"scheme", "dt", "x2", "x2_se", "p2", "p2_se", "x2_exact", "p2_exact", "x2_closed", "p2_closed",
+                  "x2_continuous", "x2_rel_error", "x2_rel_error_se", "T_kin", "T_kin_se", "T_conf", "T_conf_se",
+                  "x2_z_score", "p2_z_score"});
+    double max_z = 0;
+    std::map<std::pair<std::string, double>, Stat> flat_x2, flat_tkin, flat_tconf;
+    for (size_t s = 0; s < kSchemes.size(); ++s)
+      for (size_t d = 0; d < cfg.flat_dts.size(); ++d) {
+        const double h = cfg.flat_dts[d];
+        std::vector<double> x2, p2, tk, tc;
+        int r = 0;
+        for (const Accum* a : replicas_of(0, s, d)) {
+          x2.push_back(a->x2), p2.push_back(a->p2), tk.push_back(a->p2), tc.push_back(a->grad2 / a->lap);
+          fr.row({kSchemes[s], h, r++, a->x2, a->p2, a->p2, a->grad2 / a->lap});
+        }
+        const Stat sx = stat(x2), sp = stat(p2), sk = stat(tk), sc = stat(tc);
+        const Exact& e = exact.at({kSchemes[s], h});
+        const double cont = cfg.kT / (cfg.omega * cfg.omega);
+        const double zx = (sx.mean - e.x2) / sx.se, zp = (sp.mean - e.p2) / sp.se;
+        max_z = std::max({max_z, std::abs(zx), std::abs(zp)});
+        fc.row({kSchemes[s], h, sx.mean, sx.se, sp.mean, sp.se, e.x2, e.p2, e.x2_closed, e.p2_closed, cont,
+                sx.mean / cont - 1, sx.se / cont, sk.mean, sk.se, sc.mean, sc.se, zx, zp});
+        flat_x2[{kSchemes[s], h}] = sx, flat_tkin[{kSchemes[s], h}] = sk, flat_tconf[{kSchemes[s], h}] = sc;
+      }
+    fr.close();
+    fc.close();
+
+    // Part 2 tables.
+    const RadialLaw law{std::sqrt(cfg.T / cfg.kappa)};
+    const double rho2_exact = law.mean_rho2();
+    std::vector<double> bin_exact(cfg.bins);
+    for (int k = 0; k < cfg.bins; ++k) {
+      const double lo = cfg.r_hist_max * k / cfg.bins, hi = cfg.r_hist_max * (k + 1) / cfg.bins;
+      bin_exact[k] = law.cdf(2 * std::atanh(hi)) - law.cdf(2 * std::atanh(lo));
+    }
+    CsvWriter br(out.path("ball_replicas.csv"), header,
+                 {"scheme", "dt", "replica", "rho2", "T_kin", "T_conf", "tv_distance", "clamped"});
+    CsvWriter bc(out.path("ball.csv"), header,
+                 {"scheme", "dt", "rho2", "rho2_se", "rho2_exact", "rho2_rel_error", "rho2_rel_error_se", "T_kin",
+                  "T_kin_se", "T_conf", "T_conf_se", "T", "tv_distance", "tv_distance_se", "tv_pooled", "clamped"});
+    CsvWriter bh(out.path("ball_histogram.csv"), header,
+                 {"scheme", "dt", "bin", "r_lo", "r_hi", "r_mid", "density", "density_se", "density_exact"});
+    std::map<std::pair<std::string, double>, Stat> ball_rho, ball_tkin, ball_tconf, ball_tv;
+    std::map<std::pair<std::string, double>, double> ball_tv_pooled;
+    for (size_t s = 0; s < kSchemes.size(); ++s)
+      for (size_t d = 0; d < cfg.ball_dts.size(); ++d) {
+        const double h = cfg.ball_dts[d];
+        std::vector<double> rho2, tk, tc, tv;
+        std::vector<std::vector<double>> hists;
+        long clamped = 0;
+        int r = 0;
+        for (const Accum* a : replicas_of(1, s, d)) {
+          double t = 0;
+          for (int k = 0; k < cfg.bins; ++k) t += 0.5 * std::abs(a->hist[k] - bin_exact[k]);
+          rho2.push_back(a->x2), tk.push_back(a->p2), tc.push_back(a->grad2 / a->lap), tv.push_back(t);
+          hists.push_back(a->hist);
+          clamped += a->clamped;
+          br.row({kSchemes[s], h, r++, a->x2, a->p2, a->grad2 / a->lap, t, a->clamped});
+        }
+        // The pooled histogram's distance: its statistical floor is lower than one replica's.
+        double pooled_tv = 0;
+        for (int k = 0; k < cfg.bins; ++k) {
+          std::vector<double> f;
+          for (const auto& hh : hists) f.push_back(hh[k]);
+          const Stat sf = stat(f);
+          pooled_tv += 0.5 * std::abs(sf.mean - bin_exact[k]);
+          const double lo = cfg.r_hist_max * k / cfg.bins, hi = cfg.r_hist_max * (k + 1) / cfg.bins, w = hi - lo;
+          bh.row({kSchemes[s], h, k, lo, hi, 0.5 * (lo + hi), sf.mean / w, sf.se / w, bin_exact[k] / w});
+        }
+        const Stat sr = stat(rho2), sk = stat(tk), sc = stat(tc), st = stat(tv);
+        bc.row({kSchemes[s], h, sr.mean, sr.se, rho2_exact, sr.mean / rho2_exact - 1, sr.se / rho2_exact, sk.mean, sk.se,
+                sc.mean, sc.se, cfg.T, st.mean, st.se, pooled_tv, clamped});
+        ball_rho[{kSchemes[s], h}] = sr, ball_tkin[{kSchemes[s], h}] = sk, ball_tconf[{kSchemes[s], h}] = sc;
+        ball_tv[{kSchemes[s], h}] = st, ball_tv_pooled[{kSchemes[s], h}] = pooled_tv;
+      }
+    br.close();
+    bc.close();
+    bh.close();
+    {
+      // The exact density in r on a fine grid, for the histogram figure.
+      CsvWriter ed(out.path("ball_exact_density.csv"), header, {"r", "density_exact"});
+      for (int i = 1; i < 400; ++i) {
+        const double r = cfg.r_hist_max * i / 400.0, rho = 2 * std::atanh(r);
+        ed.row({r, law.density(rho) * 2 / (1 - r * r)});
+      }
+      ed.close();
+    }
+
+    // The paper's table: flat oscillator at one dt, exact against sampled.
+    {
+      const double h = cfg.flat_dts[cfg.flat_dts.size() / 2];
+      CsvHeader th = header;
+      th.extra.emplace_back("digits", "4");
+      CsvWriter t(out.path("table_flat.csv"), th,
+                  {"scheme", "dt", "x2_closed_form", "x2_sampled", "x2_se", "p2_closed_form", "p2_sampled", "p2_se"});
+      const CsvTable ft = CsvTable::read(out.path("flat.csv"));
+      for (const std::string& s : kSchemes) {
+        const CsvTable r = ft.where("scheme", s).where("dt", format_double(h));
+        t.row({s, h, r.numbers("x2_closed")[0], r.numbers("x2")[0], r.numbers("x2_se")[0], r.numbers("p2_closed")[0],
+               r.numbers("p2")[0], r.numbers("p2_se")[0]});
+      }
+      t.close();
+    }
+
+    // Summary.
+    sum.add("closed_form_vs_lyapunov", closed_vs_lyapunov,
+            "largest relative difference between the closed forms and the Lyapunov solution", 2);
+    sum.add("flat_max_z_score", max_z,
+            "largest |sampled - exact discrete| / standard error of <x^2>, <p^2> over schemes and dt (flat)", 3);
+    sum.add("replicas", cfg.replicas, "independent replicas per scheme and dt");
+    const double hf = cfg.flat_dts.back();
+    sum.add("flat_dt_max", hf, "largest dt of the flat sweep", 3);
+    const double hm = cfg.flat_dts[cfg.flat_dts.size() / 2];
+    sum.add("flat_dt_mid", hm, "dt of the flat table", 3);
+    for (const std::string& s : kSchemes) {
+      const std::string k = key_of(s);
+      sum.add("flat_" + k + "_x2_rel_error_max", flat_x2.at({s, hf}).mean * cfg.omega * cfg.omega / cfg.kT - 1,
+              s + ": relative error of sampled <x^2> at the largest flat dt", 3);
+      sum.add("flat_" + k + "_x2_rel_error_se", flat_x2.at({s, hf}).se * cfg.omega * cfg.omega / cfg.kT,
+              s + ": its standard error", 2);
+      sum.add("flat_" + k + "_tkin_max", flat_tkin.at({s, hf}).mean, s + ": kinetic temperature at the largest flat dt", 3);
+      sum.add("flat_" + k + "_tconf_max", flat_tconf.at({s, hf}).mean,
+              s + ": configurational temperature at the largest flat dt", 3);
+      const Exact& e = exact.at({s, hf});
+      sum.add("flat_" + k + "_x2_exact_max", e.x2, s + ": exact discrete <x^2> at the largest flat dt", 4);
+      sum.add("flat_" + k + "_p2_exact_max", e.p2, s + ": exact discrete <p^2> at the largest flat dt", 4);
+    }
+    sum.add("ball_temperature", cfg.T, "temperature of the ball runs", 3);
+    sum.add("ball_kappa", cfg.kappa, "stiffness of the hyperbolic well", 3);
+    sum.add("ball_rho2_exact", rho2_exact, "exact <rho^2> of the hyperbolic well", 4);
+    const double hb = cfg.ball_dts.back();
+    sum.add("ball_dt_max", hb, "largest dt of the ball sweep", 3);
+    sum.add("hist_dt", cfg.hist_dt, "dt of the histogram figure", 3);
+    for (const std::string& s : kSchemes) {
+      const std::string k = key_of(s);
+      sum.add("ball_" + k + "_rho2_rel_error_max", ball_rho.at({s, hb}).mean / rho2_exact - 1,
+              s + ": relative error of <rho^2> at the largest ball dt", 3);
+      sum.add("ball_" + k + "_rho2_rel_error_se", ball_rho.at({s, hb}).se / rho2_exact, s + ": its standard error", 2);
+      sum.add("ball_" + k + "_rho2_rel_error_min_dt", ball_rho.at({s, cfg.ball_dts.front()}).mean / rho2_exact - 1,
+              s + ": relative error of <rho^2> at the smallest ball dt", 3);
+      sum.add("ball_" + k + "_tkin_max", ball_tkin.at({s, hb}).mean, s + ": kinetic temperature at the largest ball dt", 3);
+      sum.add("ball_" + k + "_tconf_max", ball_tconf.at({s, hb}).mean,
+              s + ": configurational temperature at the largest ball dt", 3);
+      sum.add("ball_" + k + "_tv_hist", ball_tv_pooled.at({s, cfg.hist_dt}),
+              s + ": total-variation distance of the pooled radius histogram from the exact law at hist_dt", 2);
+      sum.add("ball_" + k + "_tv_replica", ball_tv.at({s, cfg.hist_dt}).mean,
+              s + ": mean total-variation distance of one replica's histogram at hist_dt", 2);
+    }
+    sum.write(out, header);
+
+    // Figures.
+    const fs::path f_csv = out.path("flat.csv"), b_csv = out.path("ball.csv");
+    {
+      Figure f;
+      f.title = "flat harmonic oscillator: configurational error of <x^2> (points: sampled +- s.e.; lines: exact discrete)";
+      f.x = {"time step dt", "time units", false, {}, {}};
+      f.y = {"<x^2> omega^2 / kT - 1", "dimensionless", false, {}, {}};
+      for (const std::string& s : kSchemes)
+        f.series.push_back({f_csv, "dt", "x2_rel_error", {{"scheme", s}}, "x2_rel_error_se", s + " sampled", Style::points});
+      // Exact discrete values as lines: relative error of x2_exact.
+      CsvWriter ex(out.path("flat_exact.csv"), header, {"scheme", "dt", "x2_rel_error_exact", "p2_exact"});
+      for (const std::string& s : kSchemes)
+        for (int i = 1; i <= 60; ++i) {  // h = 0 is the identity map: no stationary law
+          const double h = cfg.flat_dts.back() * i / 60.0;
+          const Eigen::Matrix2d S =
+              stationary_covariance(linear_step(find_preset(s)->scheme(), h, cfg.omega, cfg.gamma, cfg.kT));
+          ex.row({s, h, S(0, 0) * cfg.omega * cfg.omega / cfg.kT - 1, S(1, 1)});
+        }
+      ex.close();
+      const fs::path e_csv = out.path("flat_exact.csv");
+      for (const std::string& s : kSchemes)
+        f.series.push_back({e_csv, "dt", "x2_rel_error_exact", {{"scheme", s}}, "", s + " exact", Style::lines});
+      f.key = "outside right top";
+      render(f, out.path("flat_x2"));
+
+      Figure t;
+      t.title = "flat harmonic oscillator: kinetic (<p^2>) and configurational (<|grad Phi|^2>/<Laplacian Phi>) temperature";
+      t.x = {"time step dt", "time units", false, {}, {}};
+      t.y = {"temperature", "units of kT", false, {}, {}};
+      for (const std::string& s : kSchemes) {
+        t.series.push_back({f_csv, "dt", "T_kin", {{"scheme", s}}, "T_kin_se", s + " T_kin", Style::linespoints});
+        t.series.push_back({f_csv, "dt", "T_conf", {{"scheme", s}}, "T_conf_se", s + " T_conf", Style::points});
+      }
+      t.key = "outside right top";
+      render(t, out.path("flat_temperatures"));
+    }
+    {
+      Figure f;
+      f.title = "Poincare ball, hyperbolic well: relative error of <rho^2> (+- s.e. over replicas)";
+      f.x = {"time step dt", "time units", false, {}, {}};
+      f.y = {"<rho^2> / <rho^2>_exact - 1", "dimensionless", false, {}, {}};
+      for (const std::string& s : kSchemes)
+        f.series.push_back({b_csv, "dt", "rho2_rel_error", {{"scheme", s}}, "rho2_rel_error_se", s, Style::linespoints});
+      f.key = "outside right top";
+      render(f, out.path("ball_rho2"));
+
+      Figure t;
+      t.title = "Poincare ball: kinetic <lambda^-2 |p|^2>/D and configurational <|grad Phi|_g^2>/<Delta_g Phi> temperature";
+      t.x = {"time step dt", "time units", false, {}, {}};
+      t.y = {"temperature", "units of T_c", false, {}, {}};
+      for (const std::string& s : kSchemes) {
+        t.series.push_back({b_csv, "dt", "T_kin", {{"scheme", s}}, "T_kin_se", s + " T_kin", Style::linespoints});
+        t.series.push_back({b_csv, "dt", "T_conf", {{"scheme", s}}, "T_conf_se", s + " T_conf", Style::points});
+      }
+      t.series.push_back({b_csv, "dt", "T", {{"scheme", "BAOAB"}}, "", "T_c (exact)", Style::lines});
+      t.key = "outside right top";
+      render(t, out.path("ball_temperatures"));
+
+      Figure h;
+      h.title = "Poincare ball: radius histogram at dt = " + format_double(cfg.hist_dt) + " against the exact marginal";
+      h.x = {"Euclidean radius r = |z|", "dimensionless", false, {}, {}};
+      h.y = {"probability density of r", "1 / radius", false, {}, {}};
+      const fs::path h_csv = out.path("ball_histogram.csv");
+      for (const std::string& s : kSchemes)
+        h.series.push_back({h_csv, "r_mid", "density", {{"scheme", s}, {"dt", format_double(cfg.hist_dt)}}, "density_se", s,
+                            Style::points});
+      h.series.push_back({out.path("ball_exact_density.csv"), "r", "density_exact", {}, "", "exact", Style::lines});
+      h.key = "top left";
+      render(h, out.path("radial_density"));
+
+      Figure tv;
+      tv.title = "Poincare ball: total-variation distance of the pooled radius histogram from the exact law";
+      tv.x = {"time step dt", "time units", false, {}, {}};
+      tv.y = {"TV distance", "dimensionless", true, {}, {}};
+      for (const std::string& s : kSchemes)
+        tv.series.push_back({b_csv, "dt", "tv_pooled", {{"scheme", s}}, "", s, Style::linespoints});
+      tv.key = "outside right top";
+      render(tv, out.path("ball_tv"));
+    }
+    for (const auto& name : out.commit()) std::cout << (opt.out_dir / name).string() << '\n';
+  });
+}
