@@ -71,8 +71,8 @@ struct Config {
   std::vector<double> lengths = {0.01, 0.03, 0.1};
   std::vector<double> radii = {0.0, 0.5, 0.9, 0.95, 0.98, 0.99};
   double probe_interior = 0.5, probe_near = 0.95;  // start radii of the figures over h
-  int batch = 32;
-  int steps = 100;
+  int batch = 64;
+  int steps = 200;
   std::string weights;
 
   nlohmann::json json() const {
@@ -360,8 +360,15 @@ int main(int argc, char** argv) {
             "largest fraction of trajectories whose drift lands at |z| >= 1, any cell and subset");
     sum.add("boundary_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.boundary; }),
             "largest fraction of trajectories reaching within 1e-6 of the boundary, any cell and subset");
-    sum.add("boundary_gap_min", -worst(-1, [](const GridCell&, const CellResult& r) { return -(1.0 - r.max_radius); }),
-            "smallest 1 - |z| of any drift before the projection, any cell and subset");
+    auto gap = [](const GridCell&, const CellResult& r) { return -(1.0 - r.max_radius); };
+    sum.add("boundary_gap_min", -worst(-1, gap), "smallest 1 - |z| of any drift before the projection, any cell and subset");
+    double gap_v_on = 1, gap_v_off = 1;
+    for (size_t i = 0; i < cells.size(); ++i) {
+      double& g = Bounds::of(cells[i].mask).V ? gap_v_on : gap_v_off;
+      g = std::min(g, 1.0 - results[i].max_radius);
+    }
+    sum.add("boundary_gap_min_v_on", gap_v_on, "smallest 1 - |z| before the projection over the subsets with V_alg on");
+    sum.add("boundary_gap_min_v_off", gap_v_off, "smallest 1 - |z| before the projection over the subsets with V_alg off");
     for (int mask : {7, 0}) {
       const std::string b = Bounds::of(mask).name();
       sum.add("step_over_l_max_" + b, worst(mask, [](const GridCell& c, const CellResult& r) { return r.max_step_euclid / c.l; }),
@@ -445,7 +452,7 @@ int main(int argc, char** argv) {
       f.x = hx;
       f.y = {"max |z(n+1) - z(n)| / min_length", "1", true, {}, {}};
       for (double l : cfg.lengths)
-        for (int mask : {7, 2, 0})
+        for (int mask : {7, 0})
           f.series.push_back({csv, "h", "max_step_over_l",
                               {{"r0", format_double(r_near)}, {"min_length", format_double(l)}, {"bounds", Bounds::of(mask).name()}},
                               "", "min_length " + short_text(l) + ", bounds " + Bounds::of(mask).name(), Style::linespoints});

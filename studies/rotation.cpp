@@ -1,0 +1,594 @@
+// rotation: how well each rotation variant keeps |p| (REFERENCE.md 7.1).
+//
+// The R sub-step rotates the momentum by the antisymmetric T = (tau/2) beta lambda^-2 F. The
+// design says the reference's Boris step keeps |p| exactly; its factor 2 / (1 + sum T_ij^2) uses
+// the full Frobenius norm, the classic Boris factor 2 / (1 + sum T_ij^2 / 2) is exact only when T
+// acts in one plane, and the Cayley map and exp(2T) are orthogonal for every antisymmetric T.
+//
+// Part 1 (synthetic): for D in {3, 8, 16, 32}, fields acting in one random plane and random
+// antisymmetric fields (all planes at once), and |T| on a log grid, the relative norm error
+// | |p+| - |p-| | / |p-| of every variant and its distance from the exact flow exp(2T) p, max and
+// mean over random (T, p) samples; log-log slopes fitted in a window above rounding.
+//
+// Part 2 (world model): the shipped default model's rollouts (conditional jumps included) with
+// each variant in the R sub-step, for the model's beta_curl and larger couplings; every R
+// sub-step records |T| and the relative change of |p| across it. The loop applies the sub-steps
+// itself (the Stepper has no hook inside a step); a self-check requires it to reproduce
+// cwm::rollout() bit for bit with the reference variant.
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <map>
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "common/csv.hpp"
+#include "common/figure.hpp"
+#include "common/output_dir.hpp"
+#include "common/parallel.hpp"
+#include "common/progress.hpp"
+#include "common/provenance.hpp"
+#include "common/study_cli.hpp"
+#include "common/summary.hpp"
+#include "integrators/noise.hpp"
+#include "integrators/schemes/scheme.hpp"
+#include "integrators/stepper.hpp"
+#include "integrators/substeps/variant_names.hpp"
+#include "model/model_io.hpp"
+#include "model/rollout.hpp"
+
+namespace {
+
+using namespace cwm;
+using namespace cwm::study;
+namespace fs = std::filesystem;
+
+const std::vector<RotationVariant> kVariants = {RotationVariant::BorisReference, RotationVariant::Boris,
+                                                RotationVariant::Cayley, RotationVariant::Exp,
+                                                RotationVariant::Naive};
+enum class FieldKind { SinglePlane, MultiPlane };
+std::string kind_name(FieldKind k) { return k == FieldKind::SinglePlane ? "single-plane" : "multi-plane"; }
+
+struct Config {
+  std::vector<int> dims = {3, 8, 16, 32};
+  double t_min = 1e-6, t_max = 1.0;
+  int per_decade = 4;                 // |T| grid points per decade
+  int samples = 64;                   // random (T, p) pairs per (D, field)
+  double fit_lo = 3e-3, fit_hi = 0.1; // slope window in |T|
+  double fit_floor = 1e-13;           // errors below this are rounding, not order
+  std::string weights;                // default: results/model/default.weights.safetensors
+  int model_batch = 16, model_horizon = 10;
+  double model_radius = 0.9;          // start radii uniform in [0, model_radius)
+  std::vector<double> beta_scales = {1, 10, 100, 1000, 10000};
+
+  nlohmann::json json() const {
+    return {{"dims", dims},         {"t_min", t_min},
+            {"t_max", t_max},       {"per_decade", per_decade},
+            {"samples", samples},   {"fit_lo", fit_lo},
+            {"fit_hi", fit_hi},     {"fit_floor", fit_floor},
+            {"weights", fs::path(weights).lexically_relative(source_dir()).string()},
+            {"model_batch", model_batch}, {"model_horizon", model_horizon},
+            {"model_radius", model_radius}, {"beta_scales", beta_scales}};
+  }
+};
+
+std::vector<double> log_grid(double lo, double hi, int per_decade) {
+  const int n = static_cast<int>(std::lround(std::log10(hi / lo) * per_decade));
+  std::vector<double> g;
+  for (int i = 0; i <= n; ++i) g.push_back(lo * std::pow(10.0, double(i) / per_decade));
+  return g;
+}
+
+// A unit-Frobenius antisymmetric direction: u v^T - v u^T for a random orthonormal pair (one
+// plane), or the antisymmetric part of a Gaussian matrix (generically every plane at once).
+Mat<double> random_generator(FieldKind kind, int D, NoiseSource<double>& noise) {
+  Mat<double> A(D, D);
+  if (kind == FieldKind::SinglePlane) {
+    Mat<double> uv(2, D);
+    noise.normal(uv);
+    RowVec<double> u = uv.row(0).normalized();
+    RowVec<double> v = uv.row(1) - uv.row(1).dot(u) * u;
+    v.normalize();
+    A = u.transpose() * v - v.transpose() * u;
+  } else {
+    Mat<double> G(D, D);
+    noise.normal(G);
+    A = G - G.transpose();
+  }
+  return A / A.norm();
+}
+
+// p+ = variant(T) p through the library's rotate(): flat metric (lambda^-2 = 1), tau = 2 and
+// beta = 1, so the sub-step's generator (tau/2) beta lambda^-2 F is exactly F = T.
+RowVec<double> rotate_with(RotationVariant v, const Mat<double>& T, const RowVec<double>& p) {
+  const Index D = T.rows();
+  Mat<double> P = p, Z = Mat<double>::Zero(1, D);
+  Mat<double> F = Eigen::Map<const Mat<double>>(T.data(), 1, D * D);
+  rotate(P, Z, F, 2.0, 1.0, v, Geometry(Metric::Flat));
+  return P.row(0);
+}
+
+struct SyntheticCell {  // one (D, field, |T|, variant) over all samples
+  double norm_max = 0, norm_mean = 0, flow_max = 0, flow_mean = 0;
+};
+
+// Every variant at every |T| for one (D, field, sample): norm and flow errors.
+struct SampleErrors {
+  std::vector<double> norm, flow;  // [t * variants + v]
+};
+
+SampleErrors synthetic_sample(FieldKind kind, int D, std::uint64_t seed, const std::vector<double>& grid) {
+  PhiloxNoise<double> noise(seed);
+  const Mat<double> A = random_generator(kind, D, noise);
+  Mat<double> pm(1, D);
+  noise.normal(pm);
+  const RowVec<double> p = pm.row(0);
+  const double pn = p.norm();
+  SampleErrors e;
+  for (double t : grid) {
+    const Mat<double> T = t * A;
+    const RowVec<double> exact = (Mat<double>(2.0 * T).exp() * p.transpose()).transpose();
+    for (RotationVariant v : kVariants) {
+      const RowVec<double> q = rotate_with(v, T, p);
+      e.norm.push_back(std::abs(q.norm() - pn) / pn);
+      e.flow.push_back((q - exact).norm() / pn);
+    }
+  }
+  return e;
+}
+
+// Least-squares slope of log10 y against log10 x over x in [lo, hi] and y > floor; NaN with fewer
+// than three such points (an exact variant sits at rounding and has no order).
+double fitted_slope(const std::vector<double>& x, const std::vector<double>& y, double lo, double hi, double floor) {
+  std::vector<std::pair<double, double>> pts;
+  for (size_t i = 0; i < x.size(); ++i)
+    if (x[i] >= lo * (1 - 1e-12) && x[i] <= hi * (1 + 1e-12) && y[i] > floor)
+      pts.emplace_back(std::log10(x[i]), std::log10(y[i]));
+  if (pts.size() < 3) return std::nan("");
+  Mat<double> X(pts.size(), 2);
+  Vec<double> Y(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) X(i, 0) = 1, X(i, 1) = pts[i].first, Y(i) = pts[i].second;
+  return X.colPivHouseholderQr().solve(Y)(1);
+}
+
+// ---- Part 2: the world model's rollouts with an instrumented R sub-step ----
+
+struct RotationEvent {
+  int t, s, b;
+  double T_norm, norm_error;
+};
+
+struct ModelInputs {
+  Mat<double> z0, actions, rw0;
+};
+
+// Start points uniform in direction with radius uniform in [0, r_max), standard normal actions,
+// router weights softmax(2 xi): the recipe of `cwm sample-inputs`, drawn from Philox(seed).
+ModelInputs sample_inputs(const ModelConfig& c, Index B, Index H, double r_max, std::uint64_t seed) {
+  PhiloxNoise<double> noise(seed);
+  const Index D = c.latent_dim, A = c.action_dim, K = c.num_charts;
+  ModelInputs in{Mat<double>(B, D), Mat<double>(B, H * A), Mat<double>(B, K)};
+  Mat<double> r(B, K), u(B, 1);
+  noise.normal(in.z0), noise.normal(in.actions), noise.normal(r), noise.normal(u);
+  for (Index b = 0; b < B; ++b) {
+    const double radius = r_max * 0.5 * std::erfc(-u(b, 0) / std::sqrt(2.0));
+    in.z0.row(b) *= radius / std::max(in.z0.row(b).norm(), 1e-12);
+  }
+  in.rw0 = softmax_rows(Mat<double>(2.0 * r));
+  return in;
+}
+
+// One step of `scheme`, sub-step by sub-step with the library's free functions, exactly as
+// Stepper::step computes it; every R sub-step appends one event per sample.
+void instrumented_step(const Scheme& scheme, const StepParams& par, Mat<double>& z, Mat<double>& p,
+                       const Field<double>& field, NoiseSource<double>& noise, FieldValues<double>& values,
+                       bool& values_valid, std::vector<RotationEvent>& events, int t, int s) {
+  const Geometry g = par.geometry();
+  Mat<double> kick_net, curl, xi;
+  auto ensure_values = [&] {
+    if (!values_valid) field.evaluate(z, values), values_valid = true;
+    kick_net = net_kick(values, par.F_max, par.kick);
+  };
+  for (const SubStep& st : scheme.steps) {
+    const double tau = st.fraction * par.h;
+    switch (st.op) {
+      case 'B':
+        ensure_values();
+        kick(p, kick_net, tau);
+        break;
+      case 'R': {
+        if (!par.rotation_on || !field.has_curl()) break;
+        field.curl(z, curl);
+        const Vec<double> before = geom::norms(p);
+        rotate(p, z, curl, tau, par.beta_curl, par.rotation, g);
+        const Vec<double> after = geom::norms(p);
+        for (Index b = 0; b < z.rows(); ++b) {
+          const double scale = tau / 2.0 * par.beta_curl * inverse_metric_at(z.row(b).squaredNorm(), g);
+          events.push_back({t, s, int(b), std::abs(scale) * curl.row(b).norm(),
+                            std::abs(after(b) - before(b)) / before(b)});
+        }
+        break;
+      }
+      case 'A':
+        drift(z, p, tau, par.drift, par.V_alg, g);
+        values_valid = false;
+        break;
+      case 'O': {
+        OUCoefficients c = ou_coefficients(par.gamma, tau, par.T_c);
+        if (par.c2_override) c.c2 = *par.c2_override;
+        thermostat(p, z, c, par.cf_max, g, noise, xi);
+        break;
+      }
+      default:
+        throw std::invalid_argument(std::string("unknown sub-step '") + st.op + "'");
+    }
+  }
+  ensure_values();
+}
+
+struct ModelRun {
+  std::vector<RotationEvent> events;
+  Mat<double> z_trajectory;  // [B, H*D]
+};
+
+// The model's forward rollout (model/rollout.hpp) with the instrumented step.
+ModelRun instrumented_rollout(const WorldModel<double>& m, const ModelInputs& in, const StepParams& par,
+                              std::uint64_t noise_seed) {
+  const ModelConfig& c = m.config();
+  const Index B = in.z0.rows(), D = c.latent_dim, A = c.action_dim, N = c.n_refine_steps;
+  const Index H = in.actions.cols() / A;
+  const Scheme scheme = seed_scheme();
+  PhiloxNoise<double> noise(noise_seed);
+  WorldModelField<double> field(m);
+  FieldValues<double> values;
+  ModelRun run;
+  run.z_trajectory.resize(B, H * D);
+  Mat<double> z = in.z0, p = m.momentum_init(in.z0), rw = in.rw0;
+  bool have_phi = false;
+  for (Index t = 0; t < H; ++t) {
+    const Mat<double> a = in.actions.middleCols(t * A, A);
+    if (c.use_jump) {
+      const Mat<double> phi = values.phi;
+      JumpResult<double> j = conditional_jump(m, z, p, a, rw, have_phi ? &phi : nullptr);
+      z = std::move(j.z), p = std::move(j.p), rw = std::move(j.rw);
+    }
+    field.set_context(rw, a);
+    bool valid = false;
+    for (Index s = 0; s < N; ++s)
+      instrumented_step(scheme, par, z, p, field, noise, values, valid, run.events, int(t), int(s));
+    have_phi = true;
+    run.z_trajectory.middleCols(t * D, D) = z;
+  }
+  return run;
+}
+
+// ---- figures ----
+
+Figure norm_error_figure(const fs::path& csv, int D, FieldKind kind, const std::string& stat) {
+  Figure f;
+  f.title = "rotation norm error, " + kind_name(kind) + " fields, D = " + std::to_string(D) + " (" + stat +
+            " over samples)";
+  f.x = {"field strength |T| (Frobenius)", "1", true, {}, {}};
+  f.y = {"relative norm error ||p+| - |p-|| / |p-|", "1", true, {}, {}};
+  for (RotationVariant v : kVariants)
+    f.series.push_back({csv, "T_norm", "norm_error_" + stat,
+                        {{"dim", std::to_string(D)}, {"field", kind_name(kind)}, {"variant", to_string(v)}},
+                        "", to_string(v), Style::linespoints});
+  f.slopes.push_back({2, 0.1, 0.02, "slope 2"});
+  f.slopes.push_back({4, 0.1, 2.5e-5, "slope 4"});
+  f.key = "top left";
+  return f;
+}
+
+Figure dimension_figure(const fs::path& csv, const std::vector<int>& dims, RotationVariant v) {
+  Figure f;
+  f.title = to_string(v) + ": norm error against dimension (max over samples)";
+  f.x = {"field strength |T| (Frobenius)", "1", true, {}, {}};
+  f.y = {"relative norm error ||p+| - |p-|| / |p-|", "1", true, {}, {}};
+  for (int D : dims)
+    for (FieldKind k : {FieldKind::SinglePlane, FieldKind::MultiPlane})
+      f.series.push_back({csv, "T_norm", "norm_error_max",
+                          {{"dim", std::to_string(D)}, {"field", kind_name(k)}, {"variant", to_string(v)}}, "",
+                          "D = " + std::to_string(D) + ", " + kind_name(k),
+                          k == FieldKind::SinglePlane ? Style::points : Style::linespoints});
+  f.slopes.push_back({4, 0.1, 2.5e-5, "slope 4"});
+  return f;
+}
+
+Figure flow_error_figure(const fs::path& csv, int D) {
+  Figure f;
+  f.title = "distance from the exact flow exp(2T) p, multi-plane fields, D = " + std::to_string(D);
+  f.x = {"field strength |T| (Frobenius)", "1", true, {}, {}};
+  f.y = {"relative flow error |p+ - exp(2T) p| / |p-|", "1", true, {}, {}};
+  // exp is the reference flow itself (its distance is exactly 0), so it has no curve here.
+  for (RotationVariant v : kVariants)
+    if (v != RotationVariant::Exp)
+      f.series.push_back({csv, "T_norm", "flow_error_max",
+                        {{"dim", std::to_string(D)}, {"field", "multi-plane"}, {"variant", to_string(v)}}, "",
+                        to_string(v), Style::linespoints});
+  f.slopes.push_back({2, 0.1, 0.02, "slope 2"});
+  f.slopes.push_back({3, 0.1, 1e-3, "slope 3"});
+  return f;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Config cfg;
+  cfg.weights = (source_dir() / "results" / "model" / "default.weights.safetensors").string();
+  const StudyOptions opt = parse_cli(
+      argc, argv, "rotation",
+      "Norm error of each rotation variant against field strength |T| and dimension, on synthetic "
+      "single- and multi-plane fields and inside the default world model's rollouts",
+      [&](CLI::App& app) {
+        app.add_option("--weights", cfg.weights, "world-model weights (safetensors with config)")->capture_default_str();
+        app.add_option("--samples", cfg.samples, "random (T, p) pairs per dimension and field")
+            ->capture_default_str()
+            ->check(CLI::PositiveNumber);
+        app.add_option("--model-batch", cfg.model_batch, "rollouts per model run")->capture_default_str()->check(CLI::PositiveNumber);
+        app.add_option("--model-horizon", cfg.model_horizon, "horizon H of each rollout")
+            ->capture_default_str()
+            ->check(CLI::PositiveNumber);
+      });
+  return guarded("rotation", [&] {
+    if (opt.quick) {
+      cfg.dims = {3, 16};
+      cfg.samples = 8;
+      cfg.per_decade = 2;
+      cfg.model_batch = 4;
+      cfg.model_horizon = 3;
+      cfg.beta_scales = {1, 1000};
+    }
+    const WorldModel<double> model = load_world_model(cfg.weights);
+    const ModelConfig& mc = model.config();
+    if (!mc.use_boris) throw InputError("rotation: the model " + cfg.weights + " has no curl field (use_boris false)");
+
+    OutputDir out(opt.out_dir);
+    const CsvHeader header = make_header(opt, cfg.json());
+    const std::vector<double> grid = log_grid(cfg.t_min, cfg.t_max, cfg.per_decade);
+    const std::vector<FieldKind> kinds = {FieldKind::SinglePlane, FieldKind::MultiPlane};
+    const size_t n_items = cfg.dims.size() * kinds.size() * cfg.samples;
+    const size_t n_model = cfg.beta_scales.size() * kVariants.size() + 1;
+    Progress progress("rotation", n_items + n_model);
+
+    // Part 1: every sample on its own seed; aggregated after the parallel loop, in a fixed order.
+    std::vector<SampleErrors> samples(n_items);
+    parallel_for(n_items, opt.threads, [&](size_t i) {
+      const size_t k = (i / cfg.samples) % kinds.size(), d = i / (cfg.samples * kinds.size());
+      samples[i] = synthetic_sample(kinds[k], cfg.dims[d], derive_seed(opt.seed, i), grid);
+      progress.advance();
+    });
+
+    const size_t nv = kVariants.size();
+    CsvWriter syn(out.path("synthetic.csv"), header,
+                  {"dim", "field", "variant", "T_norm", "norm_error_max", "norm_error_mean", "flow_error_max",
+                   "flow_error_mean", "samples"});
+    CsvWriter slopes(out.path("slopes.csv"), header,
+                     {"dim", "field", "variant", "norm_error_slope", "flow_error_slope", "max_norm_error",
+                      "norm_error_at_0.1"});
+    // (D, field, variant) -> aggregated curve, for the summary.
+    std::map<std::tuple<int, std::string, std::string>, std::vector<SyntheticCell>> curves;
+    for (size_t d = 0; d < cfg.dims.size(); ++d)
+      for (size_t k = 0; k < kinds.size(); ++k)
+        for (size_t v = 0; v < nv; ++v) {
+          std::vector<SyntheticCell> cells(grid.size());
+          for (size_t t = 0; t < grid.size(); ++t) {
+            SyntheticCell& c = cells[t];
+            for (int s = 0; s < cfg.samples; ++s) {
+              const SampleErrors& e = samples[(d * kinds.size() + k) * cfg.samples + s];
+              const double ne = e.norm[t * nv + v], fe = e.flow[t * nv + v];
+              c.norm_max = std::max(c.norm_max, ne), c.flow_max = std::max(c.flow_max, fe);
+              c.norm_mean += ne / cfg.samples, c.flow_mean += fe / cfg.samples;
+            }
+            syn.row({cfg.dims[d], kind_name(kinds[k]), to_string(kVariants[v]), grid[t], c.norm_max, c.norm_mean,
+                     c.flow_max, c.flow_mean, cfg.samples});
+          }
+          std::vector<double> nm, fm;
+          double max_err = 0, at01 = std::nan("");
+          for (size_t t = 0; t < grid.size(); ++t) {
+            nm.push_back(cells[t].norm_max), fm.push_back(cells[t].flow_max);
+            max_err = std::max(max_err, cells[t].norm_max);
+            if (std::abs(std::log10(grid[t] / 0.1)) < 1e-9) at01 = cells[t].norm_max;
+          }
+          slopes.row({cfg.dims[d], kind_name(kinds[k]), to_string(kVariants[v]),
+                      fitted_slope(grid, nm, cfg.fit_lo, cfg.fit_hi, cfg.fit_floor),
+                      fitted_slope(grid, fm, cfg.fit_lo, cfg.fit_hi, cfg.fit_floor), max_err, at01});
+          curves[{cfg.dims[d], kind_name(kinds[k]), to_string(kVariants[v])}] = std::move(cells);
+        }
+    syn.close();
+    slopes.close();
+    {
+      // The paper's table: per variant and field, the orders at the reference dimension and the
+      // largest norm error in D = 3 (where every antisymmetric T is one plane) and above.
+      const int Dref = std::find(cfg.dims.begin(), cfg.dims.end(), 16) != cfg.dims.end() ? 16 : cfg.dims.back();
+      const CsvTable all = CsvTable::read(out.path("slopes.csv"));
+      CsvHeader th = header;
+      th.extra.emplace_back("digits", "3");
+      std::vector<int> above3;
+      for (int D : cfg.dims)
+        if (D > 3) above3.push_back(D);
+      std::string big = "max norm error D=";
+      if (!above3.empty())
+        big += std::to_string(above3.front()) + (above3.size() > 1 ? " to " + std::to_string(above3.back()) : "");
+      CsvWriter tab(out.path("table_orders.csv"), th,
+                    {"variant", "field", "norm-error order", "flow-error order", "max norm error D=3", big});
+      for (RotationVariant v : kVariants)
+        for (FieldKind k : kinds) {
+          const CsvTable r = all.where("variant", to_string(v)).where("field", kind_name(k));
+          double d3 = std::nan(""), above = 0;
+          for (size_t i = 0; i < r.rows(); ++i) {
+            double D = 0, e = 0;
+            parse_double(r.cell(i, "dim"), D), parse_double(r.cell(i, "max_norm_error"), e);
+            if (D == 3) d3 = e;
+            else above = std::max(above, e);
+          }
+          const CsvTable ref = r.where("dim", std::to_string(Dref));
+          tab.row({to_string(v), kind_name(k), ref.numbers("norm_error_slope").at(0), ref.numbers("flow_error_slope").at(0),
+                   d3, above});
+        }
+      tab.close();
+    }
+
+    // Part 2: the world model. One rollout per (beta scale, variant), the same starts and noise.
+    const ModelInputs in = sample_inputs(mc, cfg.model_batch, cfg.model_horizon, cfg.model_radius,
+                                         derive_seed(opt.seed, 1u << 20));
+    const std::uint64_t noise_seed = derive_seed(opt.seed, (1u << 20) + 1);
+    std::vector<ModelRun> runs(n_model - 1);
+    double self_check = 0;
+    parallel_for(n_model, opt.threads, [&](size_t i) {
+      if (i == n_model - 1) {
+        // Self-check: the instrumented loop with the reference parameters is cwm::rollout().
+        PhiloxNoise<double> noise(noise_seed);
+        const RolloutOutput<double> ref = rollout(model, in.z0, in.actions, in.rw0, noise);
+        const ModelRun mine = instrumented_rollout(model, in, reference_step_params(model), noise_seed);
+        self_check = (ref.z_trajectory - mine.z_trajectory).cwiseAbs().maxCoeff();
+      } else {
+        StepParams par = reference_step_params(model);
+        par.beta_curl *= cfg.beta_scales[i / nv];
+        par.rotation = kVariants[i % nv];
+        runs[i] = instrumented_rollout(model, in, par, noise_seed);
+      }
+      progress.advance();
+    });
+    if (self_check != 0)
+      throw std::runtime_error("the instrumented rollout differs from cwm::rollout() by " + format_double(self_check) +
+                               ": the study no longer measures the model's step");
+
+    CsvWriter ev(out.path("model_events.csv"), header,
+                 {"beta_curl", "beta_scale", "variant", "t", "substep", "sample", "T_norm", "norm_error"});
+    CsvWriter ms(out.path("model.csv"), header,
+                 {"beta_curl", "beta_scale", "variant", "events", "T_norm_median", "T_norm_max", "norm_error_max",
+                  "norm_error_mean"});
+    std::map<std::pair<size_t, std::string>, std::pair<double, double>> model_stats;  // -> (T max, err max)
+    for (size_t i = 0; i + 1 < n_model; ++i) {
+      const double scale = cfg.beta_scales[i / nv], beta = mc.beta_curl * scale;
+      const std::string vname = to_string(kVariants[i % nv]);
+      std::vector<double> Ts;
+      double emax = 0, emean = 0;
+      for (const RotationEvent& e : runs[i].events) {
+        ev.row({beta, scale, vname, e.t, e.s, e.b, e.T_norm, e.norm_error});
+        Ts.push_back(e.T_norm);
+        emax = std::max(emax, e.norm_error);
+        emean += e.norm_error / double(runs[i].events.size());
+      }
+      std::sort(Ts.begin(), Ts.end());
+      ms.row({beta, scale, vname, Ts.size(), Ts[Ts.size() / 2], Ts.back(), emax, emean});
+      model_stats[{i / nv, vname}] = {Ts.back(), emax};
+    }
+    ev.close();
+    ms.close();
+
+    // Summary: the headline numbers of the paper.
+    Summary sum;
+    const int Dref = std::find(cfg.dims.begin(), cfg.dims.end(), 16) != cfg.dims.end() ? 16 : cfg.dims.back();
+    const CsvTable st = CsvTable::read(out.path("slopes.csv"));
+    auto slope_of = [&](int D, const std::string& field, const std::string& v, const std::string& col) {
+      const CsvTable r = st.where("dim", std::to_string(D)).where("field", field).where("variant", v);
+      return r.numbers(col).at(0);
+    };
+    auto max_at = [&](int D, const std::string& v, const std::string& field) {
+      double m = 0;
+      for (const SyntheticCell& c : curves.at({D, field, v})) m = std::max(m, c.norm_max);
+      return m;
+    };
+    auto max_over = [&](const std::string& v, const std::string& field, bool skip_d3) {
+      double m = 0;
+      for (int D : cfg.dims)
+        if (!(skip_d3 && D == 3)) m = std::max(m, max_at(D, v, field));
+      return m;
+    };
+    sum.add("ref_dim", Dref, "dimension of the headline slopes");
+    sum.add("fit_lo", cfg.fit_lo, "lower end of the |T| window of the fitted slopes");
+    sum.add("fit_hi", cfg.fit_hi, "upper end of the |T| window of the fitted slopes");
+    sum.add("fit_floor", cfg.fit_floor, "errors below this are rounding and are not fitted");
+    sum.add("probe_t", 0.1, "the |T| of the *_at_tenth errors");
+    sum.add("t_grid_max", grid.back(), "largest |T| of the synthetic grid");
+    sum.add("samples", cfg.samples, "random (T, p) pairs per dimension and field");
+    {
+      std::string dims;
+      for (int D : cfg.dims) dims += (dims.empty() ? "" : ", ") + std::to_string(D);
+      sum.add("dims", dims, "the dimensions of the synthetic fields");
+    }
+    sum.add("boris_reference_slope_multi", slope_of(Dref, "multi-plane", "boris-reference", "norm_error_slope"),
+            "log-log slope of the boris-reference norm error against |T|, multi-plane fields");
+    sum.add("boris_reference_slope_single", slope_of(Dref, "single-plane", "boris-reference", "norm_error_slope"),
+            "log-log slope of the boris-reference norm error against |T|, single-plane fields");
+    sum.add("boris_slope_multi", slope_of(Dref, "multi-plane", "boris", "norm_error_slope"),
+            "log-log slope of the classic Boris norm error against |T|, multi-plane fields");
+    sum.add("naive_slope", slope_of(Dref, "multi-plane", "naive", "norm_error_slope"),
+            "log-log slope of the naive rotation's norm error against |T|");
+    sum.add("cayley_flow_slope", slope_of(Dref, "multi-plane", "cayley", "flow_error_slope"),
+            "log-log slope of the Cayley map's distance from exp(2T) p against |T|");
+    sum.add("boris_flow_slope", slope_of(Dref, "multi-plane", "boris", "flow_error_slope"),
+            "log-log slope of the classic Boris distance from exp(2T) p against |T|");
+    sum.add("boris_reference_error_at_tenth", slope_of(Dref, "multi-plane", "boris-reference", "norm_error_at_0.1"),
+            "boris-reference max norm error at |T| = 0.1, multi-plane fields");
+    sum.add("boris_error_at_tenth", slope_of(Dref, "multi-plane", "boris", "norm_error_at_0.1"),
+            "classic Boris max norm error at |T| = 0.1, multi-plane fields");
+    sum.add("naive_error_at_tenth", slope_of(Dref, "multi-plane", "naive", "norm_error_at_0.1"),
+            "naive max norm error at |T| = 0.1, multi-plane fields");
+    sum.add("boris_reference_max_error", max_over("boris-reference", "multi-plane", false),
+            "boris-reference max norm error over every D and |T| <= t_max, multi-plane fields");
+    sum.add("boris_single_max_error", max_over("boris", "single-plane", false),
+            "classic Boris max norm error over every D and |T|, single-plane fields (rounding)");
+    if (std::find(cfg.dims.begin(), cfg.dims.end(), 3) != cfg.dims.end())
+      sum.add("boris_dthree_multi_max_error", max_at(3, "boris", "multi-plane"),
+              "classic Boris max norm error for D = 3 random fields (every 3 x 3 antisymmetric T is one plane)");
+    sum.add("boris_multi_max_error", max_over("boris", "multi-plane", true),
+            "classic Boris max norm error over D > 3 and |T|, multi-plane fields");
+    sum.add("cayley_max_error", std::max(max_over("cayley", "multi-plane", false), max_over("cayley", "single-plane", false)),
+            "Cayley map max norm error over every D, field and |T| (rounding)");
+    sum.add("exp_max_error", std::max(max_over("exp", "multi-plane", false), max_over("exp", "single-plane", false)),
+            "exp(2T) max norm error over every D, field and |T| (rounding)");
+    const size_t last = cfg.beta_scales.size() - 1;
+    sum.add("model_beta_curl", mc.beta_curl, "beta_curl of the model");
+    sum.add("model_t_max", model_stats.at({0, "boris-reference"}).first,
+            "largest |T| of any R sub-step in the model's rollouts at its own beta_curl");
+    sum.add("model_boris_reference_max_error", model_stats.at({0, "boris-reference"}).second,
+            "boris-reference max norm error over the model's rollouts at its own beta_curl");
+    sum.add("model_cayley_max_error", model_stats.at({0, "cayley"}).second,
+            "Cayley max norm error over the model's rollouts at its own beta_curl");
+    sum.add("model_big_beta_scale", cfg.beta_scales[last], "largest beta_curl multiplier of the model runs");
+    sum.add("model_big_t_max", model_stats.at({last, "boris-reference"}).first,
+            "largest |T| in the model's rollouts at the largest beta_curl multiplier");
+    for (RotationVariant v : kVariants) {
+      std::string key = to_string(v);
+      std::replace(key.begin(), key.end(), '-', '_');
+      sum.add("model_big_" + key + "_max_error", model_stats.at({last, to_string(v)}).second,
+              to_string(v) + " max norm error in the model's rollouts at the largest beta_curl multiplier");
+    }
+    sum.add("self_check", self_check, "max |z| difference between the instrumented loop and cwm::rollout()");
+    sum.write(out, header);
+
+    // Figures, drawn from the staged CSVs.
+    const fs::path syn_csv = out.path("synthetic.csv"), ev_csv = out.path("model_events.csv");
+    render(norm_error_figure(syn_csv, Dref, FieldKind::MultiPlane, "max"), out.path("norm_error_multi_plane"));
+    render(norm_error_figure(syn_csv, Dref, FieldKind::SinglePlane, "max"), out.path("norm_error_single_plane"));
+    render(dimension_figure(syn_csv, cfg.dims, RotationVariant::Boris), out.path("boris_dimension"));
+    render(dimension_figure(syn_csv, cfg.dims, RotationVariant::BorisReference), out.path("boris_reference_dimension"));
+    render(flow_error_figure(syn_csv, Dref), out.path("flow_error"));
+    {
+      Figure f;
+      f.title = "norm error across the R sub-step in the world model's rollouts";
+      f.x = {"field strength |T| of the sub-step (Frobenius)", "1", true, {}, {}};
+      f.y = {"relative norm error ||p+| - |p-|| / |p-|", "1", true, {}, {}};
+      for (RotationVariant v : kVariants) {
+        // A variant whose every event is exactly norm-preserving has nothing to draw on a log axis.
+        bool any = false;
+        for (size_t i = 0; i + 1 < n_model; ++i)
+          if (kVariants[i % nv] == v)
+            for (const auto& e : runs[i].events) any = any || e.norm_error > 0;
+        if (any)
+          f.series.push_back({ev_csv, "T_norm", "norm_error", {{"variant", to_string(v)}}, "", "model, " + to_string(v),
+                              Style::points});
+      }
+      f.series.push_back({syn_csv, "T_norm", "norm_error_max",
+                          {{"dim", std::to_string(Dref)}, {"field", "multi-plane"}, {"variant", "boris-reference"}},
+                          "", "synthetic max, boris-reference, D = " + std::to_string(Dref), Style::lines});
+      f.series.push_back({syn_csv, "T_norm", "norm_error_max",
+                          {{"dim", std::to_string(Dref)}, {"field", "multi-plane"}, {"variant", "naive"}}, "",
+                          "synthetic max, naive, D = " + std::to_string(Dref), Style::lines});
+      render(f, out.path("model_norm_error"));
+    }
+    for (const auto& name : out.commit()) std::cout << (opt.out_dir / name).string() << '\n';
+  });
+}
