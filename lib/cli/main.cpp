@@ -5,9 +5,11 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "core/allocator.hpp"
 #include "core/types.hpp"
 
 int main(int argc, char** argv) {
+  cwm::tune_allocator_for_batches();
   CLI::App app{"cwm: the covariant geometric world model toolkit"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Expand all help");

@@ -1,5 +1,7 @@
 #include "common/study_cli.hpp"
 
+#include "core/allocator.hpp"
+
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -44,6 +46,7 @@ ParseResult try_parse_cli(const std::vector<std::string>& args, const std::strin
 
 StudyOptions parse_cli(int argc, char** argv, const std::string& study, const std::string& description,
                        const AddOptions& add_options, std::uint64_t default_seed) {
+  tune_allocator_for_batches();  // every study executable starts here
   std::vector<std::string> args;
   for (int i = 1; i < argc; ++i) args.emplace_back(argv[i]);
   ParseResult r = try_parse_cli(args, study, description, add_options, default_seed);

@@ -4,6 +4,7 @@
 //   ./build/tests/rollout_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
+#include "core/allocator.hpp"
 #include "model/flop_count.hpp"
 #include "model/model_io.hpp"
 #include "model/rollout.hpp"
@@ -82,6 +83,7 @@ class ReportWithSpeedup : public benchmark::ConsoleReporter {
 };
 
 int main(int argc, char** argv) {
+  cwm::tune_allocator_for_batches();
   benchmark::Initialize(&argc, argv);
   ReportWithSpeedup reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
