@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Reproduces the shipped default model, results/model/default.weights.safetensors: the
+# default-configuration world model (results/model/default.config.json: D=16, A=6, K=8,
+# d_model=128) trained in Phase 2 (rollout loss, chart centers bound and frozen, jumps off) on
+# synthetic latent sequences from a known teacher dynamics. Everything is deterministic given the
+# seeds below on one ISA level (x86-64-v3 builds): the data are regenerated here rather than
+# stored, and the weights' __metadata__.training records the data fingerprint.
+#
+# Teacher (data/teacher.hpp): the analytic hyperbolic drive of the model's own potential
+# (alpha = 0.5), a harmonic restoring potential (omega = 2) and a three-plane constant curl
+# (strength 2), plus a control linear in the action (gain 2), integrated with the reference
+# BAOAB step and the configuration's constants (h = 0.01, 3 steps per frame, T_c = 0.1); 4096
+# sequences of 9 frames (8 horizon steps), chart jumps with probability 0.01 per frame between 8
+# random centers at radius 0.5, labels from the nearest center, router weights
+# softmax(-d / 0.25).
+#
+# Usage: scripts/train-default-model.sh            (build dir: $CWM_BUILD_DIR or build)
+# Outputs: results/model/default.weights.safetensors, results/model/default.train.csv; the data
+# and the checkpoint stay in $BUILD/default-model/. About 10 minutes on one core.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD=${CWM_BUILD_DIR:-build}
+cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build "$BUILD" --target cwm
+CWM="$BUILD/lib/cwm"
+WORK="$BUILD/default-model"
+mkdir -p "$WORK"
+
+CONFIG=results/model/default.config.json
+TEACHER="hyperbolic-drive:alpha=0.5+harmonic:omega=2+multiplane-curl:s=2"
+
+"$CWM" make-data --teacher "$TEACHER" --config "$CONFIG" \
+  --sequences 4096 --length 9 --seed 20260517 \
+  --jump-probability 0.01 --center-radius 0.5 --start-spread 0.1 --velocity-scale 1 --control-gain 2 \
+  --action-correlation 0.8 --router-temperature 0.25 \
+  --out "$WORK/data.safetensors"
+
+"$CWM" train --data "$WORK/data.safetensors" --config "$CONFIG" --mode rollout \
+  --epochs 80 --batch 64 --lr 0.003 --clip 1 --seed 20261212 \
+  --checkpoint "$WORK/default.ckpt.safetensors" --log "$WORK/default.train.csv" \
+  --out "$WORK/default.weights.safetensors"
+
+cp "$WORK/default.weights.safetensors" results/model/default.weights.safetensors
+cp "$WORK/default.train.csv" results/model/default.train.csv
+"$CWM" info results/model/default.weights.safetensors | tail -2
