@@ -33,10 +33,18 @@
 // model, so the reference's epsilons have no meaning for it. If V_alg > 0 the speed is
 // squashed as the velocity is in the other variants (|v| -> V_alg |v| / (V_alg + |v|)), and p is
 // transported without being rescaled.
+//
+// Implementation: every variant moves z (and the geodesic drift p) inside span{z, p}. Each row
+// is therefore one pass for the three dot products |z|^2, <z,p>, |p|^2, scalar algebra for the
+// coefficients of the result in the basis (z, p) (Mobius addition, exp map, Christoffel term,
+// squashing, projection and gyration all reduce to it), and one pass writing z (and p). The
+// scalar algebra follows the reference's formulas and epsilons (REFERENCE.md 1, 4) exactly; only
+// the order of the floating-point operations differs from the batch functions of
+// geometry/poincare.hpp, by rounding (tests/integrators/drift_variants_test.cpp).
 #pragma once
 #include <stdexcept>
 
-#include "integrators/substeps/ball_rows.hpp"
+#include "integrators/substeps/metric.hpp"
 #include "integrators/substeps/squash.hpp"
 
 namespace cwm {
@@ -44,67 +52,121 @@ namespace cwm {
 enum class DriftVariant { Seed, Exp, Geodesic, Euclidean };
 
 namespace detail {
-// The CFL velocity squashing of one row, psi_X(w) = X w / (X + |w|).
-template <class T, class W>
-void squash_row(W&& w, double X) {
-  using std::sqrt;
-  const T n = sqrt(T(w.squaredNorm()));
-  w = (T(X) / (T(X) + n)) * w;
+
+// |a z + c p|^2 from the dot products of a row (clamped at 0 against rounding).
+template <class T>
+T span_sq(const T& a, const T& c, const T& zz, const T& zp, const T& pp) {
+  const T s = a * a * zz + T(2) * a * c * zp + c * c * pp;
+  return s < T(0) ? T(0) : s;
 }
+
+// The CFL velocity squashing factor X / (X + |w|).
+template <class T>
+T squash_factor(const T& norm, double X) {
+  return T(X) / (T(X) + norm);
+}
+
+// z <- a z + c p on one row of length D.
+template <class T>
+void set_span(T* z, const T* p, Index D, const T& a, const T& c) {
+  for (Index i = 0; i < D; ++i) z[i] = a * z[i] + c * p[i];
+}
+
+// The reference's projection factor min(0.99 / max(|x|, 1e-6), 1) for |x|^2 = n2.
+template <class T>
+T projection_factor(const T& n2) {
+  using std::sqrt;
+  return clamp_max(T(geom::kProjectRadius) / clamp_min(T(sqrt(n2)), geom::kProjectNormMin), 1.0);
+}
+
+// z <- project(exp_z(u)) with u = bz z + bp p (the tangent vector in the span), written back.
+template <class T>
+void exp_map_in_span(T* z, const T* p, Index D, const T& bz, const T& bp, const T& zz, const T& zp, const T& pp,
+                     bool exact) {
+  using std::sqrt;
+  using std::tanh;
+  const T un = sqrt(span_sq(bz, bp, zz, zp, pp));
+  T k;
+  if (exact) {
+    if (un == T(0)) return;
+    k = tanh((T(2) / (T(1) - zz)) * un / T(2)) / un;
+  } else {
+    const T lz = T(2) / clamp_min(T(1) - zz, geom::kOneMinusR2Min);
+    const T n = clamp_min(un, geom::kOneMinusR2Min);
+    k = tanh(lz * n / T(2)) / n;
+  }
+  // y = k u = cz z + cp p; z (+) y = ((1 + 2<z,y> + |y|^2) z + (1 - |z|^2) y) / den.
+  const T cz = k * bz, cp = k * bp;
+  const T zy = cz * zz + cp * zp, y2 = span_sq(cz, cp, zz, zp, pp);
+  const T A = T(1) + T(2) * zy + y2, C = T(1) - zz;
+  T den = T(1) + T(2) * zy + zz * y2;
+  if (!exact) den += T(geom::kMobiusEps);
+  const T ez = (A + C * cz) / den, ep = C * cp / den;
+  const T f = projection_factor(span_sq(ez, ep, zz, zp, pp));
+  set_span(z, p, D, T(f * ez), T(f * ep));
+}
+
 }  // namespace detail
 
 template <class T>
 void drift_seed(Mat<T>& z, const Mat<T>& p, double tau, double V_alg, Geometry g) {
+  using std::sqrt;
   const Index D = z.cols();
-  RowVec<T> v(D), w(D), gam(D), s(D);
   for (Index b = 0; b < z.rows(); ++b) {
-    auto zb = z.row(b);
-    v = inverse_metric_at(T(zb.squaredNorm()), g) * p.row(b);
-    if (g.flat()) {
-      w = v;
-    } else {
-      ball::christoffel<T>(zb, v, gam, g.exact());
-      w = v - T(tau / 2.0) * gam;
+    T* zr = &z(b, 0);
+    const T* pr = &p(b, 0);
+    const T zz = z.row(b).squaredNorm(), zp = z.row(b).dot(p.row(b)), pp = p.row(b).squaredNorm();
+    if (g.flat()) {  // w = v = p
+      T c = T(tau);
+      if (V_alg > 0) c *= detail::squash_factor(T(sqrt(pp)), V_alg);
+      detail::set_span(zr, pr, D, T(1), c);
+      continue;
     }
-    if (V_alg > 0) detail::squash_row<T>(w, V_alg);
-    if (g.flat()) {
-      zb += T(tau) * w;
-    } else {
-      v = T(tau) * w;
-      ball::exp_map<T>(zb, v, s, zb, g.exact());
-      ball::project<T>(zb);
+    // v = g p; w = v - (tau/2) Gamma(z)[v, v] = ap p + az z.
+    const T gi = inverse_metric_at(zz, g);
+    const T zv = gi * zp, v2 = gi * gi * pp;
+    const T den = g.exact() ? T(T(1) - zz) : clamp_min(T(1) - zz, geom::kOneMinusR2Min);
+    T ap = gi - T(tau / 2.0) * (T(4) * zv * gi) / den;
+    T az = T(tau / 2.0) * (T(2) * v2) / den;
+    if (V_alg > 0) {
+      const T s = detail::squash_factor(T(sqrt(detail::span_sq(az, ap, zz, zp, pp))), V_alg);
+      ap *= s, az *= s;
     }
+    detail::exp_map_in_span(zr, pr, D, T(T(tau) * az), T(T(tau) * ap), zz, zp, pp, g.exact());
   }
 }
 
 template <class T>
 void drift_exp(Mat<T>& z, const Mat<T>& p, double tau, double V_alg, Geometry g) {
+  using std::sqrt;
   const Index D = z.cols();
-  RowVec<T> w(D), s(D);
   for (Index b = 0; b < z.rows(); ++b) {
-    auto zb = z.row(b);
-    w = inverse_metric_at(T(zb.squaredNorm()), g) * p.row(b);
-    if (V_alg > 0) detail::squash_row<T>(w, V_alg);
+    T* zr = &z(b, 0);
+    const T* pr = &p(b, 0);
+    const T zz = z.row(b).squaredNorm(), zp = z.row(b).dot(p.row(b)), pp = p.row(b).squaredNorm();
+    T ap = inverse_metric_at(zz, g);  // w = lambda^-2 p
+    if (V_alg > 0) ap *= detail::squash_factor(T(ap * sqrt(pp)), V_alg);
     if (g.flat()) {
-      zb += T(tau) * w;
+      detail::set_span(zr, pr, D, T(1), T(T(tau) * ap));
     } else {
-      w *= T(tau);
-      ball::exp_map<T>(zb, w, s, zb, g.exact());
-      ball::project<T>(zb);
+      detail::exp_map_in_span(zr, pr, D, T(0), T(T(tau) * ap), zz, zp, pp, g.exact());
     }
   }
 }
 
 template <class T>
 void drift_euclidean(Mat<T>& z, const Mat<T>& p, double tau, double V_alg, Geometry g) {
+  using std::sqrt;
   const Index D = z.cols();
-  RowVec<T> w(D);
   for (Index b = 0; b < z.rows(); ++b) {
-    auto zb = z.row(b);
-    w = inverse_metric_at(T(zb.squaredNorm()), g) * p.row(b);
-    if (V_alg > 0) detail::squash_row<T>(w, V_alg);
-    zb += T(tau) * w;
-    if (!g.flat()) ball::project<T>(zb);
+    T* zr = &z(b, 0);
+    const T* pr = &p(b, 0);
+    const T zz = z.row(b).squaredNorm(), zp = z.row(b).dot(p.row(b)), pp = p.row(b).squaredNorm();
+    T ap = inverse_metric_at(zz, g);
+    if (V_alg > 0) ap *= detail::squash_factor(T(ap * sqrt(pp)), V_alg);
+    const T c = T(tau) * ap;
+    const T f = g.flat() ? T(1) : detail::projection_factor(detail::span_sq(T(1), c, zz, zp, pp));
+    detail::set_span(zr, pr, D, f, T(f * c));
   }
 }
 
@@ -114,34 +176,41 @@ void drift_geodesic(Mat<T>& z, Mat<T>& p, double tau, double V_alg, Geometry g) 
   using std::sqrt;
   using std::tanh;
   const Index D = z.cols();
-  if (g.flat()) {
-    RowVec<T> w(D);
-    for (Index b = 0; b < z.rows(); ++b) {
-      w = p.row(b);
-      if (V_alg > 0) detail::squash_row<T>(w, V_alg);
-      z.row(b) += T(tau) * w;
-    }
-    return;
-  }
-  const Geometry exact{Metric::Poincare, MetricFactors::Exact};
-  RowVec<T> y(D), z0(D);
   for (Index b = 0; b < z.rows(); ++b) {
-    auto zb = z.row(b);
-    auto pb = p.row(b);
-    const T pn = sqrt(T(pb.squaredNorm()));
-    if (pn == T(0)) continue;  // K = 0: the flow stands still
-    const T lambda0 = conformal_at(T(zb.squaredNorm()), exact);
-    T speed = pn / lambda0;  // metric speed s = lambda |v|, v = lambda^-2 p
-    if (V_alg > 0) {
-      const T vn = speed / lambda0;  // Euclidean |v|
-      speed *= T(V_alg) / (T(V_alg) + vn);
+    T* zr = &z(b, 0);
+    T* pr = &p(b, 0);
+    const T zz = z.row(b).squaredNorm(), zp = z.row(b).dot(p.row(b)), pp = p.row(b).squaredNorm();
+    const T pn = sqrt(pp);
+    if (g.flat()) {
+      T c = T(tau);
+      if (V_alg > 0) c *= detail::squash_factor(pn, V_alg);
+      detail::set_span(zr, static_cast<const T*>(pr), D, T(1), c);
+      continue;
     }
-    y = (tanh(speed * T(tau) / T(2)) / pn) * pb;
-    z0 = zb;
-    ball::mobius_add<T>(z0, y, zb, true);
-    ball::gyration<T>(z0, y, pb, pb);
-    pb *= conformal_at(T(zb.squaredNorm()), exact) / lambda0;
-    ball::project<T>(zb);
+    if (pn == T(0)) continue;  // K = 0: the flow stands still
+    const T lambda0 = T(2) / (T(1) - zz);
+    T speed = pn / lambda0;  // metric speed s = lambda |v|, v = lambda^-2 p
+    if (V_alg > 0) speed *= detail::squash_factor(T(speed / lambda0), V_alg);  // |v| = s / lambda
+    // y = kappa p; z1 = z (+) y = ez z + ep p (exact Mobius addition).
+    const T kappa = tanh(speed * T(tau) / T(2)) / pn;
+    const T zy = kappa * zp, y2 = kappa * kappa * pp;
+    const T C = T(1) - zz;
+    const T den = T(1) + T(2) * zy + zz * y2;
+    const T ez = (T(1) + T(2) * zy + y2) / den, ep = C * kappa / den;
+    // gyr[z, y] p = p + 2 (A z + B y) / den with <z,p>, <y,p> = kappa |p|^2, <z,y>, |z|^2, |y|^2.
+    const T yp = kappa * pp;
+    const T Ag = -zp * y2 + yp + T(2) * zy * yp;
+    const T Bg = -yp * zz - zp;
+    const T z1 = detail::span_sq(ez, ep, zz, zp, pp);
+    const T scale = (T(2) / (T(1) - z1)) / lambda0;  // lambda(z1) / lambda(z)
+    const T qz = scale * T(2) * Ag / den, qp = scale * (T(1) + T(2) * Bg * kappa / den);
+    const T f = detail::projection_factor(z1);
+    const T fz = f * ez, fp = f * ep;
+    for (Index i = 0; i < D; ++i) {
+      const T zi = zr[i], pi = pr[i];
+      zr[i] = fz * zi + fp * pi;
+      pr[i] = qz * zi + qp * pi;
+    }
   }
 }
 

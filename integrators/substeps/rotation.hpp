@@ -12,8 +12,6 @@
 // p -> p + s T p + s T^2 p, whose norm is kept iff s = 2 / (1 + t^2): the classic factor. With
 // several planes of different t_k no single scalar s is right for all of them; the Cayley map is
 // the matrix version of the same rational function and is exact for every T.
-//
-// The inner loop works on one row at a time in buffers allocated once per call.
 #pragma once
 #include <stdexcept>
 #include <string>
@@ -32,7 +30,17 @@ Mat<T> rotation_generator(const Mat<T>& F, Index b, Index D, T scale) {
   return scale * Eigen::Map<const Mat<T>>(F.row(b).data(), D, D);
 }
 
-// Rotates p in place. F is the curl [B, D*D] before the coupling beta.
+namespace detail {
+// out = F p for one row-major D x D block (row dots: vectorised reductions, no allocation).
+template <class T, class FM, class V, class O>
+void matvec(const FM& F, const V& p, O& out) {
+  for (Index i = 0; i < F.rows(); ++i) out(i) = F.row(i).dot(p);
+}
+}  // namespace detail
+
+// Rotates p in place. F is the curl [B, D*D] before the coupling beta. T = c F with the scalar
+// c = (tau/2) beta lambda^-2(z) is never formed: the Boris and naive maps need only F p, F F p
+// and sum F_ij^2; Cayley and exp form their D x D matrices in buffers allocated once per call.
 template <class T>
 void rotate(Mat<T>& p, const Mat<T>& z, const Mat<T>& F, double tau, double beta, RotationVariant variant,
             Geometry g) {
@@ -42,44 +50,48 @@ void rotate(Mat<T>& p, const Mat<T>& z, const Mat<T>& F, double tau, double beta
                                 std::to_string(F.cols()) + "], expected [" + std::to_string(B) + ", " +
                                 std::to_string(D * D) + "]");
   const T coupling = T(tau / 2.0 * beta);
-  Mat<T> Tm(D, D), A(D, D);
-  Vec<T> pb(D), q(D), r(D);
-  Eigen::PartialPivLU<Mat<T>> lu(D);
+  Mat<T> A;
+  Vec<T> q(D), r(D);
+  Eigen::PartialPivLU<Mat<T>> lu;
+  if (variant == RotationVariant::Cayley || variant == RotationVariant::Exp) A.resize(D, D), lu = Eigen::PartialPivLU<Mat<T>>(D);
   for (Index b = 0; b < B; ++b) {
-    Tm = (coupling * inverse_metric_at(T(z.row(b).squaredNorm()), g)) * Eigen::Map<const Mat<T>>(F.row(b).data(), D, D);
-    pb = p.row(b).transpose();
+    const Eigen::Map<const Mat<T>> Fb(F.row(b).data(), D, D);
+    auto pb = p.row(b);
+    const T c = coupling * inverse_metric_at(T(z.row(b).squaredNorm()), g);
     switch (variant) {
       case RotationVariant::BorisReference:
       case RotationVariant::Boris: {
-        const T t2 = Tm.squaredNorm();
+        // p' = p + T p; p+ = p + s T p' with s = 2 / (1 + k sum T_ij^2), k = 1 (reference) or 1/2.
+        const T t2 = c * c * Fb.squaredNorm();
         const T s = variant == RotationVariant::BorisReference ? T(2) / (T(1) + t2) : T(2) / (T(1) + T(0.5) * t2);
-        q.noalias() = Tm * pb;
-        q += pb;  // p' = p + T p
-        r.noalias() = Tm * q;
-        p.row(b) = (pb + s * r).transpose();
+        detail::matvec<T>(Fb, pb, q);
+        q = pb.transpose() + c * q;
+        detail::matvec<T>(Fb, q, r);
+        pb += (s * c) * r.transpose();
         break;
       }
       case RotationVariant::Cayley: {
-        // (I - T)^-1 (I + T) p = 2 (I - T)^-1 p - p: one solve, no product with I + T.
-        A = -Tm;
+        // (I - T)^-1 (I + T) p = 2 (I - T)^-1 p - p: one LU solve, no product with I + T.
+        A = -c * Fb;
         A.diagonal().array() += T(1);
         lu.compute(A);
-        q = lu.solve(pb);
-        p.row(b) = (T(2) * q - pb).transpose();
+        q = lu.solve(pb.transpose());
+        pb = T(2) * q.transpose() - pb;
         break;
       }
       case RotationVariant::Exp: {
         if constexpr (std::is_floating_point_v<T>) {
-          A = T(2) * Tm;
-          p.row(b) = (A.exp() * pb).transpose();
+          A = (T(2) * c) * Fb;
+          q = A.exp() * pb.transpose();
+          pb = q.transpose();
         } else {
           throw std::invalid_argument("rotation 'exp' is available for float and double only");
         }
         break;
       }
       case RotationVariant::Naive:
-        q.noalias() = Tm * pb;
-        p.row(b) = (pb + T(2) * q).transpose();
+        detail::matvec<T>(Fb, pb, q);
+        pb += (T(2) * c) * q.transpose();
         break;
     }
   }

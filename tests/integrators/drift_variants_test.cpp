@@ -142,7 +142,7 @@ TEST(SeedDrift, IsTheReferenceFormula) {
     const Mat<double> want = geom::project_to_ball(geom::exp_map(z0, Mat<double>(tau * w)));
     Mat<double> z = z0, p = p0;
     drift_seed(z, p, tau, V_alg, kReference);
-    EXPECT_LE((z - want).lpNorm<Eigen::Infinity>(), 1e-16) << V_alg;
+    EXPECT_LE((z - want).lpNorm<Eigen::Infinity>(), 2e-16) << V_alg;  // the same formula, reordered
     EXPECT_EQ(p, p0);
   }
 }
