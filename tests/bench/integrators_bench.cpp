@@ -1,9 +1,10 @@
 // Stepping throughput of the splitting schemes, in particle-steps per second (items_per_second):
-//   analytic/<scheme>           D = 16, double, one thread, hyperbolic-drive + rank2-curl, B = 1024,
+//   analytic/<scheme>           D = 16, double, one thread, hyperbolic-drive + rank2-curl, B = 256,
 //                               T_c = 0.1 (Philox thermostat draws), each preset with its defaults
 //   analytic-cold/<scheme>      the same at T_c = 0 (no draws): the cost of the sub-steps alone
 //   analytic-rotation/<variant> BAOAB with each rotation variant
 //   analytic-drift/<variant>    BAOAB with each drift variant
+//   analytic-batch/<B>          BAOAB at B = 64 ... 16384 (the [B, D^2] curl leaves the caches)
 //   world-model/<scheme>        the learned field of golden/default (D = 16, d_model = 32), B = 64
 // Run: build-*/tests/integrators_bench [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
@@ -70,7 +71,7 @@ StepParams analytic_params(const SchemeVariants& v, double T_c) {
 
 void register_all() {
   static const auto analytic = fields::make_field<double>("hyperbolic-drive+rank2-curl", kDim);
-  const Index B = 1024;
+  const Index B = 256;
   for (const SchemePreset& preset : scheme_presets()) {
     const Scheme s = preset.scheme();
     benchmark::RegisterBenchmark(("analytic/" + preset.name).c_str(), [s, v = preset.variants, B](benchmark::State& st) {
@@ -85,6 +86,10 @@ void register_all() {
                                  });
   }
   const Scheme baoab = find_preset("BAOAB")->scheme();
+  for (const Index batch : {64, 1024, 16384})
+    benchmark::RegisterBenchmark(("analytic-batch/" + std::to_string(batch)).c_str(), [baoab, batch](benchmark::State& st) {
+      run_steps(st, *analytic, baoab, analytic_params(exact_variants(), 0.1), batch);
+    });
   for (const auto& [name, doc] : rotation_variant_docs()) {
     SchemeVariants v = exact_variants();
     v.rotation = parse_rotation_variant(name);
