@@ -16,4 +16,6 @@ function(cwm_add_benchmark name)
   cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
   add_executable(${name} ${T_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE cwm_core ${T_LIBS} benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE
+    CWM_GOLDEN_DIR="${CWM_GOLDEN_DIR}" CWM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endfunction()
