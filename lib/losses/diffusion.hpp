@@ -9,8 +9,15 @@
 // momentum_target, hodge_perp and energy_conservation are those pair averages.
 //
 // Terms: position, endpoint, momentum_target, hodge_perp, energy_conservation, chart_transition,
-// total, and the diagnostics (not differentiated) geo_miss, chart_accuracy, hodge_cons,
-// hodge_sol, hodge_harm, mean_momentum, mean_phi_eff, n_same_chart_pairs, same_chart_frac.
+// total, and the diagnostics (not differentiated; definitions matched to the golden values):
+//   geo_miss            = endpoint: mean d(z_pred_N', z_{t+1}) per pair, averaged over pairs
+//   chart_accuracy      argmax chart_predictor = K_{t+1}, over every sample of every pair
+//   hodge_cons/sol/harm the Hodge ratios of the last supervised step, mean over the pair's
+//                       same-chart samples, averaged over pairs
+//   mean_momentum       mean |p_pred_k| over k = 1..N' (not the start), averaged over pairs
+//   mean_phi_eff        mean phi of the N' steps, averaged over pairs
+//   n_same_chart_pairs  pairs with at least one same-chart sample
+//   same_chart_frac     fraction of (sample, pair) with K_t = K_{t+1}
 #pragma once
 #include <vector>
 

@@ -7,7 +7,8 @@ namespace cwm {
 
 namespace {
 // Whether the screened-Poisson chart weights rw* (the batch mean of router_weights_final) carry
-// gradient back into the rollout. The reference detaches only the points.
+// gradient back into the rollout. The reference detaches only the points: with rw* detached the
+// golden gradients of the jump cases are missed by up to 5e-3.
 constexpr bool kPoissonRouterWeightsCarryGradient = true;
 }  // namespace
 

@@ -1,6 +1,8 @@
 // The screened Poisson PDE loss (REFERENCE.md 6): the critic V should satisfy
 // (-Lap_G + kappa^2) V = rho with rho = d(z, z_target), at (at most 64) rollout points treated as
-// constants, with one chart-weight row rw* = the batch mean of the final router weights.
+// constants, with one chart-weight row rw* = the batch mean of the final router weights. Only the
+// points are detached: rw* carries gradient back into the rollout (through softmax(chart_logits)
+// when jumps are on), as the golden gradients confirm.
 #pragma once
 #include <algorithm>
 #include <numeric>
