@@ -246,3 +246,23 @@ TEST(SpectralBackward, BothSidesOfTheClamp) {
 
 }  // namespace
 }  // namespace cwm::test
+
+namespace cwm::test {
+namespace {
+
+// The loss templates are scalar-generic: in float they reproduce the double losses to float accuracy.
+TEST(ScalarTypes, LossesInFloat) {
+  const Golden g("default");
+  const LossInputs in = read_loss_inputs(g.io, g.config, "default");
+  const WorldModel<float> mf(g.config, cast_params<float>(params_from_state_dict(g.weights, g.config, "default"), g.config));
+  TensorNoise<float> noise(*in.phase2_noise, in.phase2.B(), g.config.latent_dim);
+  const LossValues<float> p = phase2_loss(mf, in.phase2, *in.loss_config, noise);
+  const LossValues<float> d = diffusion_loss(mf, in.diffusion, *in.loss_config);
+  for (const std::string t : {"geodesic", "chart_transition", "momentum_reg", "total"})
+    EXPECT_NEAR(p.at(t), g.io.at("loss.phase2." + t).to_doubles()[0], 1e-3) << t;
+  for (const std::string t : {"position", "endpoint", "chart_transition", "total"})
+    EXPECT_NEAR(d.at(t), g.io.at("loss.diffusion." + t).to_doubles()[0], 1e-3) << t;
+}
+
+}  // namespace
+}  // namespace cwm::test
