@@ -17,6 +17,7 @@ std::function<int()> add_make_data(CLI::App& app) {
     std::string teacher, config, centers, out;
     data::TeacherOptions t;
     std::optional<double> temperature;
+    std::optional<uint64_t> noise_seed;
     bool quiet = false;
   };
   auto o = std::make_shared<Opts>();
@@ -39,11 +40,14 @@ std::function<int()> add_make_data(CLI::App& app) {
   s->add_option("--jump-probability", o->t.jump_probability, "chart-jump probability per frame")->capture_default_str();
   s->add_option("--router-temperature", o->t.router_temperature, "temperature of rw = softmax(-d(z, c_k) / tau)")->capture_default_str();
   s->add_option("--temperature", o->temperature, "teacher thermostat temperature (default: the configuration's T_c)");
+  s->add_option("--noise-seed", o->noise_seed,
+                "seed of the teacher's thermostat draws alone (default: from --seed); see the noise floor in data/teacher.hpp");
   s->add_flag("--quiet", o->quiet, "no summary");
   return [o] {
     const std::string cfg_path = o->config.empty() ? std::string(CWM_SOURCE_DIR) + "/results/model/default.config.json" : o->config;
     const ModelConfig c = parse_config_text(read_text_file(cfg_path), cfg_path);
     o->t.substeps = c.n_refine_steps;
+    o->t.noise_seed = o->noise_seed;
     StepParams step = data::step_params_of(c);
     if (o->temperature) {
       if (!(*o->temperature >= 0)) throw InputError("make-data: --temperature must be >= 0");

@@ -60,6 +60,11 @@ nlohmann::json options_json(const TeacherOptions& o) {
           {"action_correlation", o.action_correlation}, {"jump_probability", o.jump_probability},
           {"router_temperature", o.router_temperature}};
 }
+
+nlohmann::json with_noise_seed(nlohmann::json j, const TeacherOptions& o) {
+  if (o.noise_seed) j["noise_seed"] = *o.noise_seed;
+  return j;
+}
 }  // namespace
 
 StepParams step_params_of(const ModelConfig& c) {
@@ -150,7 +155,7 @@ LatentDataset generate_teacher_data(const Field<double>& base, const ModelConfig
 
   TeacherField<double> field(base, G, o.control_gain);
   Stepper<double> stepper(seed_scheme(), step);
-  PhiloxNoise<double> noise(seed ^ kTeacherNoiseKey);
+  PhiloxNoise<double> noise(o.noise_seed ? *o.noise_seed : seed ^ kTeacherNoiseKey);
   ds.z_all.resize(S, T * D);
   ds.z_all.leftCols(D) = z;
   for (Index t = 1; t < T; ++t) {
@@ -189,7 +194,7 @@ LatentDataset generate_teacher_data(const Field<double>& base, const ModelConfig
 
   ds.metadata["generator"] = "cwm make-data";
   ds.metadata["teacher"] = field.name();
-  ds.metadata["teacher_options"] = options_json(o).dump();
+  ds.metadata["teacher_options"] = with_noise_seed(options_json(o), o).dump();
   ds.metadata["step_params"] = nlohmann::json{{"h", step.h}, {"gamma", step.gamma}, {"T_c", step.T_c},
                                               {"beta_curl", step.beta_curl}, {"F_max", step.F_max},
                                               {"V_alg", step.V_alg}, {"cf_max", step.cf_max}}

@@ -18,7 +18,7 @@
 // Labels: K_t = the nearest center in hyperbolic distance; router weights rw_t = softmax_k(-d(z_t,
 // c_k) / router_temperature). Chart centers: center_radius times random unit directions, or
 // given. All draws are Philox (data/philox_draws.hpp) keyed by the seed; the thermostat noise is
-// PhiloxNoise keyed by seed ^ kTeacherNoiseKey, over the whole batch of sequences at once.
+// PhiloxNoise keyed by seed ^ kTeacherNoiseKey (or noise_seed), over the whole batch at once.
 #pragma once
 #include <cstdint>
 #include <optional>
@@ -68,6 +68,10 @@ struct TeacherOptions {
   double action_correlation = 0.8;
   double jump_probability = 0.02;
   double router_temperature = 0.25;
+  // Key of the thermostat draws (default: seed ^ kTeacherNoiseKey). Two data sets that differ only
+  // in it share centers, starts, actions and jump decisions: their distance is the part of the
+  // data no model without the teacher's own noise can predict (the noise floor of the geodesic loss).
+  std::optional<std::uint64_t> noise_seed;
 };
 
 // The stepper constants of a model configuration (REFERENCE.md 4), as the rollout uses them.

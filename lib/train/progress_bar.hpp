@@ -21,7 +21,7 @@ class ProgressBar {
   void start(std::string label, long total);
   // `done` units finished so far; `note` is appended (the running loss).
   void update(long done, const std::string& note = "");
-  // Erases the bar.
+  // Erases the bar (the next update() draws it again; the ETA keeps counting from start()).
   void finish();
 
  private:

@@ -141,7 +141,10 @@ TrainResult run(Session& s, std::ostream* out) {
       *out << "\n" << std::flush;
     }
   }
-  for (int epoch = s.state.epochs_done + 1; epoch <= o.epochs; ++epoch) {
+  // One bar over the whole run (its ETA is the run's), erased while an epoch's line is printed.
+  const int first_epoch = s.state.epochs_done + 1;
+  bar.start("training", long(o.epochs - s.state.epochs_done) * long((ds.S + o.batch - 1) / o.batch));
+  for (int epoch = first_epoch; epoch <= o.epochs; ++epoch) {
     const auto t0 = std::chrono::steady_clock::now();
     const auto batches = mini_batches(epoch_permutation(o.seed, std::uint64_t(epoch), ds.S), o.batch);
     EpochRecord rec;
@@ -149,7 +152,6 @@ TrainResult run(Session& s, std::ostream* out) {
     for (const std::string& t : train_terms(o.mode)) rec.train[t] = 0;
     double weight = 0;
     long clipped = 0;
-    bar.start("epoch " + std::to_string(epoch) + "/" + std::to_string(o.epochs), long(batches.size()));
     PhiloxNoise<double> noise(o.seed, s.state.noise_calls);
     for (size_t bi = 0; bi < batches.size(); ++bi) {
       const std::vector<Index>& rows = batches[bi];
@@ -177,7 +179,8 @@ TrainResult run(Session& s, std::ostream* out) {
       weight += w;
       rec.grad_norm += step.grad_norm;
       clipped += step.clip_scale < 1.0;
-      bar.update(long(bi + 1), "loss " + short_number(total));
+      bar.update(long(epoch - first_epoch) * long(batches.size()) + long(bi + 1),
+                 "epoch " + std::to_string(epoch) + "/" + std::to_string(o.epochs) + " loss " + short_number(total));
     }
     bar.finish();
     for (auto& [t, v] : rec.train) v /= weight;

@@ -91,6 +91,27 @@ TEST(Teacher, ControlIsLinearInTheAction) {
   EXPECT_EQ(f.name(), "harmonic:omega=2+linear-control:gain=0.5");
 }
 
+TEST(Teacher, NoiseSeedChangesOnlyTheThermostatDraws) {
+  const ModelConfig c = config();
+  fields::HarmonicField<double> f(c.latent_dim, 2.0);
+  data::TeacherOptions o;
+  o.sequences = 10, o.length = 6, o.seed = 5, o.jump_probability = 0.1;
+  const auto a = data::generate_teacher_data(f, c, data::step_params_of(c), o);
+  o.noise_seed = 77;
+  const auto b = data::generate_teacher_data(f, c, data::step_params_of(c), o);
+  EXPECT_EQ(a.chart_centers, b.chart_centers);
+  EXPECT_EQ(a.actions, b.actions);
+  EXPECT_EQ(Mat<double>(a.z_all.leftCols(5)), Mat<double>(b.z_all.leftCols(5)));
+  EXPECT_NE(Mat<double>(a.z_all.rightCols(5)), Mat<double>(b.z_all.rightCols(5)));
+  // Without a thermostat the noise seed has nothing to change.
+  ModelConfig cold = c;
+  cold.T_c = 0;
+  o.noise_seed.reset();
+  const auto x = data::generate_teacher_data(f, cold, data::step_params_of(cold), o);
+  o.noise_seed = 77;
+  EXPECT_EQ(x.z_all, data::generate_teacher_data(f, cold, data::step_params_of(cold), o).z_all);
+}
+
 TEST(Teacher, RejectsBadOptions) {
   const ModelConfig c = config();
   fields::HarmonicField<double> f(c.latent_dim);
