@@ -405,6 +405,11 @@ int main(int argc, char** argv) {
         break;
       }
     probe("clamped_default_interior", mc.dt, r_in, 7, "the model's h, interior start, all bounds");
+    probe("clamped_default_interior_none", mc.dt, r_in, 0, "the model's h, interior start, no bounds");
+    sum.add("probe_r_near", r_near, "the near-boundary start radius of the clamped_near_* probes");
+    probe("clamped_near_all", h_big, r_near, 7, "near start, large h, all bounds");
+    probe("clamped_near_f_cf", h_big, r_near, 5, "near start, large h, bounds F+cf");
+    probe("clamped_near_none", h_big, r_near, 0, "near start, large h, no bounds");
     sum.add("self_check", self_check, "max |z|, |p| difference between the instrumented loop and the Stepper");
     const double recompute = worst(-1, [](const GridCell&, const CellResult& r) { return r.recompute_diff; });
     sum.add("recompute_diff", recompute,

@@ -35,6 +35,8 @@
 #include <set>
 #include <tuple>
 
+#include <Eigen/SVD>
+
 #include "common/csv.hpp"
 #include "common/figure.hpp"
 #include "common/output_dir.hpp"
@@ -82,7 +84,11 @@ struct Config {
   double t_end = 1.0, wm_t_end = 0.5;
   int k_min = 2, k_max = 11, wm_k_max = 10;  // h = 2^-k
   double gamma = 1.0;                // friction (T_c = 0: the O step is the exact decay e^{-gamma tau})
-  double beta_curl = 1.0;            // analytic fields; the world model uses its own beta_curl
+  double beta_curl = 1.0;            // analytic fields
+  // The world model runs at wm_beta_scale times its own beta_curl: the trained curl head is so
+  // strong (|beta lambda^-2 F| ~ 1e4 inside the ball) that at its own coupling no h >= 2^-16 is
+  // in the asymptotic regime; the summary reports that rate and the h it would need.
+  double wm_beta_scale = 1e-3;
   double r_min = 0.2, r_max = 0.5;   // start radii, uniform
   double speed = 0.4;                // Euclidean start speed |dz/dt| = |g p|
   double rtol = 1e-12, atol = 1e-13; // reference tolerances (cvode-adams; arkode-erk checks it)
@@ -106,6 +112,7 @@ struct Config {
             {"wm_k_max", wm_k_max},
             {"gamma", gamma},
             {"beta_curl", beta_curl},
+            {"wm_beta_scale", wm_beta_scale},
             {"r_min", r_min},
             {"r_max", r_max},
             {"speed", speed},
@@ -368,6 +375,9 @@ int main(int argc, char** argv) {
         app.add_option("--gamma", cfg.gamma, "friction")->capture_default_str()->check(CLI::NonNegativeNumber);
         app.add_option("--wm-chart", cfg.wm_chart, "world model's fixed chart: -1 uniform weights, else one-hot")->capture_default_str();
         app.add_option("--wm-action", cfg.wm_action, "world model's fixed action (every component)")->capture_default_str();
+        app.add_option("--wm-beta-scale", cfg.wm_beta_scale, "world model's beta_curl multiplier")
+            ->capture_default_str()
+            ->check(CLI::NonNegativeNumber);
       });
   return guarded("convergence", [&] {
     if (opt.quick) {
@@ -388,7 +398,7 @@ int main(int argc, char** argv) {
         const Mat<double> rw = fits::chart_weights_row(mc.num_charts, cfg.wm_chart);
         const Mat<double> a = Mat<double>::Constant(1, mc.action_dim, cfg.wm_action);
         fields.push_back(std::make_unique<fits::FixedContextModelField<double>>(model, rw, a));
-        betas.push_back(mc.use_boris ? mc.beta_curl : 0.0);
+        betas.push_back(mc.use_boris ? mc.beta_curl * cfg.wm_beta_scale : 0.0);
       } else {
         fields.push_back(fields::make_field<double>(fc.spec, cfg.dim));
         betas.push_back(cfg.beta_curl);
@@ -618,6 +628,44 @@ int main(int argc, char** argv) {
     const std::string baoab_seed_drift = table_configs[all.size() + 2];
     const std::string baoab_naive = rotation_configs[4];
     const int kmax = cfg.k_max;
+    // The configuration the paper's method paragraph quotes.
+    sum.add("gamma", cfg.gamma, "friction of the runs (T_c = 0)", 3);
+    sum.add("t_end", cfg.t_end, "final time on the analytic fields", 3);
+    sum.add("wm_t_end", cfg.wm_t_end, "final time on the world model", 3);
+    sum.add("k_min", cfg.k_min, "coarsest step exponent k (h = 2^-k)", 3);
+    sum.add("wm_k_max", cfg.wm_k_max, "finest step exponent on the world model", 3);
+    sum.add("dim", cfg.dim, "dimension of the analytic fields", 3);
+    sum.add("wm_dim", mc.latent_dim, "latent dimension of the world model", 3);
+    sum.add("batch", cfg.batch, "initial conditions per analytic field", 3);
+    sum.add("wm_batch", cfg.wm_batch, "initial conditions on the world model", 3);
+    sum.add("wm_beta_curl", betas.back(), "beta_curl of the world-model runs (its own times wm_beta_scale)", 3);
+    sum.add("wm_beta_scale", cfg.wm_beta_scale, "multiplier of the world model's own beta_curl in these runs", 3);
+    if (mc.use_boris) {
+      // Stiffness of the model's own curl: the largest gyration rate |beta lambda^-2 F|_2 (the
+      // spectral norm of the antisymmetric generator) over the world-model start states, and the
+      // h at which its rotation angle per step, rate * h, is 0.1.
+      size_t wf = 0;
+      for (size_t f = 0; f < nf; ++f)
+        if (cfg.fields[f].world_model) wf = f;
+      const Mat<double>& z0 = starts[wf].z0;
+      Mat<double> F;
+      fields[wf]->curl(z0, F);
+      const int D = int(z0.cols());
+      double rate = 0;
+      for (Index b = 0; b < z0.rows(); ++b) {
+        const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Fb(F.row(b).data(), D, D);
+        const double s2 = Eigen::JacobiSVD<Eigen::MatrixXd>(Fb).singularValues()(0);
+        const double l = 2 / (1 - z0.row(b).squaredNorm());  // conformal factor lambda(z)
+        rate = std::max(rate, mc.beta_curl * s2 / (l * l));
+      }
+      sum.add("wm_own_curl_rate", rate, "largest gyration rate |beta lambda^-2 F|_2 of the model's own curl at the start states", 3);
+      sum.add("wm_own_curl_h", 0.1 / rate, "the h at which the model's own curl turns p by 0.1 rad per step", 3);
+      sum.add("wm_own_curl_angle_dt", rate * mc.dt, "rotation angle per step at the model's own beta_curl and dt", 3);
+    }
+    sum.add("rtol", cfg.rtol, "relative tolerance of the references", 2);
+    sum.add("atol", cfg.atol, "absolute tolerance of the references", 2);
+    sum.add("fit_h_max", cfg.fit_h_max, "slopes are fitted over h up to this", 3);
+    sum.add("fit_floor_factor", cfg.fit_floor_factor, "slopes use errors above this multiple of the reference floor", 3);
     sum.add("h_finest", std::ldexp(1.0, -kmax), "finest step on the analytic fields", 3);
     sum.add("k_finest", kmax, "finest step exponent k (h = 2^-k) on the analytic fields", 3);
     for (const std::string& p : {std::string("BAOAB"), std::string("ABOBA"), std::string("OBABO"), std::string("BABO"),
@@ -628,6 +676,8 @@ int main(int argc, char** argv) {
       sum.add(key + "_order", median_order(p, "hamiltonian"),
               p + ": median least-squares order against the Hamiltonian model over the analytic fields", 3);
     }
+    sum.add("vv_frictionless_order", median_order("VV", "hamiltonian-frictionless"),
+            "VV: median least-squares order against the frictionless Hamiltonian model", 3);
     sum.add("baoab_wm_order", o_of("world_model", "BAOAB", "hamiltonian"),
             "BAOAB: least-squares order against the Hamiltonian model on the world model", 3);
     sum.add("seed_wm_error_finest_stated_scaled", err_of("world_model", "seed", "stated-force1.5"),
@@ -663,6 +713,15 @@ int main(int argc, char** argv) {
       sum.add("seed_wm_best_error", we, "seed (reference factors), world model: the smallest error over h", 3);
       sum.add("seed_wm_finest_halving_order", wo, "seed (reference factors), world model: order of the finest halving", 3);
       sum.add("seed_nearest", shown_system("harmonic", "seed", "none"), "the system the seed preset comes closest to");
+      // The reference's Mobius epsilon shrinks z by 1 / (1 + eps) in each of the two drifts per
+      // step: after t / h steps an error of about 2 eps |z| t / h.
+      size_t hf = 0;
+      for (size_t f = 0; f < nf; ++f)
+        if (cfg.fields[f].key == "harmonic") hf = f;
+      const double zmax = refs[hf * kSystems.size()].z.rowwise().norm().maxCoeff();
+      sum.add("mobius_eps", geom::kMobiusEps, "the epsilon in the denominator of the reference's Mobius addition", 2);
+      sum.add("seed_eps_prediction", 2 * geom::kMobiusEps * zmax * cfg.t_end / std::ldexp(1.0, -cfg.k_max),
+              "predicted seed error at the finest h from the Mobius epsilon alone (2 eps max|z| t / h)", 3);
     }
     sum.add("seed_harmonic_error_finest", err_of("harmonic", "seed", "stated-force1.5"),
             "seed (reference factors): harmonic-field error at the finest h against the stated model x1.5", 3);
@@ -721,13 +780,13 @@ int main(int argc, char** argv) {
       render(fig, out.path("presets_" + key));
     }
     {
-      Figure fig = error_figure("seed preset against the continuous systems with friction (harmonic field)", ecsv_path);
+      Figure fig = error_figure("seed preset against three continuous systems with friction (harmonic field)", ecsv_path);
       for (const std::string& c : {std::string("seed"), seed_exact})
         for (const System& s : kSystems)
-          if (!s.frictionless) fig.series.push_back({ecsv_path, "h", "error", {{"field", "harmonic"}, {"config", c}, {"system", s.name}}, "",
+          if (!s.frictionless && s.name != "hamiltonian") fig.series.push_back({ecsv_path, "h", "error", {{"field", "harmonic"}, {"config", c}, {"system", s.name}}, "",
                                 c + " vs " + s.name, Style::linespoints});
       add_slopes(fig, h_ref, e_at("harmonic", seed_exact, "stated-force1.5") * 2);
-      fig.key = "outside below";
+      fig.key = "bottom right";
       render(fig, out.path("seed_systems"));
     }
     for (const std::string sys : {"hamiltonian", "stated"}) {

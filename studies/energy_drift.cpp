@@ -622,6 +622,21 @@ int main(int argc, char** argv) {
       sum.add(k2 + "_growth", worst(v.label(), true),
               v.label() + ": largest growth exponent of the envelope in t over the analytic fields", 2);
     }
+    sum.add("batch", cfg.batch, "initial conditions per analytic run");
+    sum.add("dim", cfg.dim, "dimension of the analytic fields");
+    sum.add("fit_decades", cfg.fit_decades, "the growth exponent is fitted over this many final decades of t", 2);
+    sum.add("h_scan_min", *std::min_element(cfg.h_scan.begin(), cfg.h_scan.end()), "smallest h of the h-scan", 3);
+    sum.add("h_scan_max", *std::max_element(cfg.h_scan.begin(), cfg.h_scan.end()), "largest h of the h-scan", 3);
+    sum.add("wm_batch", cfg.wm_batch, "initial conditions of the world-model runs");
+    sum.add("wm_h", mc.dt, "step of the world-model runs (the model's dt)", 3);
+    sum.add("wm_t_end", double(cfg.wm_steps) * mc.dt, "final time of the world-model runs", 3);
+    sum.add("wm_alpha", mc.alpha_potential, "the model's alpha_potential (analytic drive strength)", 3);
+    // The rotation variants, on the curl fields only.
+    for (const auto& [rot, key] : {std::pair<std::string, std::string>{"BAOAB[rot=naive]", "baoab_naive"},
+                                   {"BAOAB[rot=boris-reference]", "baoab_boris_reference"}}) {
+      sum.add(key + "_envelope", worst(rot, false), rot + ": largest final envelope over the curl fields", 2);
+      sum.add(key + "_growth", worst(rot, true), rot + ": largest growth exponent over the curl fields", 2);
+    }
     sum.add("baoab_harmonic_envelope", env_of("harmonic", "BAOAB"), "BAOAB: final envelope on the harmonic field", 2);
     sum.add("seed_harmonic_growth", growth_of("harmonic", "seed"), "seed: growth exponent on the harmonic field", 2);
     sum.add("baoab_h_slope", h_slope.at("BAOAB"), "BAOAB: slope of log envelope against log h (" + cfg.h_scan_field + ")", 2);
@@ -662,13 +677,22 @@ int main(int argc, char** argv) {
 
     // Figures.
     const fs::path e_csv = out.path("energy.csv");
+    // Per field, the presets and (separately, so that no two curves share a colour) the variants
+    // around BAOAB and seed.
     for (size_t f = 0; f < nf; ++f) {
-      Figure fig = energy_figure("energy error envelope, " + fields[f]->name() + ", h = " + format_double(cfg.h));
-      for (const Variant& v : vars)
-        if (!v.curl_only || fields[f]->has_curl())
-          fig.series.push_back({e_csv, "t", "envelope", {{"part", "main"}, {"field", cfg.fields[f].key}, {"config", v.label()}},
-                                "", v.label(), Style::lines});
+      Figure fig = energy_figure("energy error envelope (running max), presets, " + fields[f]->name() + ", h = " +
+                                 format_double(cfg.h));
+      Figure var = energy_figure("energy error envelope (running max), variants, " + fields[f]->name() + ", h = " +
+                                 format_double(cfg.h));
+      for (size_t v = 0; v < vars.size(); ++v) {
+        if (vars[v].curl_only && !fields[f]->has_curl()) continue;
+        const Series sr{e_csv, "t", "envelope", {{"part", "main"}, {"field", cfg.fields[f].key}, {"config", vars[v].label()}},
+                        "", vars[v].label(), Style::lines};
+        if (v < scheme_presets().size()) fig.series.push_back(sr);
+        if (v >= scheme_presets().size() || vars[v].label() == "BAOAB" || vars[v].label() == "seed") var.series.push_back(sr);
+      }
       render(fig, out.path("envelope_" + cfg.fields[f].key));
+      render(var, out.path("variants_" + cfg.fields[f].key));
     }
     {
       Figure fig = energy_figure("energy error max_b |H(t) - H(0)| (not the envelope), " + fields[0]->name());
@@ -708,17 +732,17 @@ int main(int argc, char** argv) {
 
       const fs::path p_csv = out.path("world_model_power.csv");
       Figure pw;
-      pw.title = wf.key + ": change of E against the work of the mismatch and of the control (batch mean)";
       pw.x = {"time t", "time units", false, {}, {}};
       pw.y = {"energy change", "energy units", false, {}, {}};
-      for (const auto& v : wm_vars) {
-        const std::vector<std::pair<std::string, std::string>> w = {{"field", wf.key}, {"config", v.label()}};
-        pw.series.push_back({p_csv, "t", "energy_change", w, "", v.label() + ": E(t) - E(0)", Style::lines});
-        pw.series.push_back({p_csv, "t", "predicted_change", w, "", v.label() + ": mismatch + control work", Style::lines});
-      }
-      pw.series.push_back({p_csv, "t", "mismatch_work", {{"field", wf.key}, {"config", "BAOAB"}}, "",
-                           "BAOAB: mismatch work alone", Style::lines});
-      pw.key = "outside below";
+      // BAOAB only: its own integration error is small enough for the balance to be read; the
+      // seed step's is not (its residual is in the summary).
+      const std::vector<std::pair<std::string, std::string>> w = {{"field", wf.key}, {"config", "BAOAB"}};
+      pw.title = wf.key + ", BAOAB: change of E against the work of the mismatch and of the control (batch mean)";
+      pw.series.push_back({p_csv, "t", "energy_change", w, "", "E(t) - E(0)", Style::lines});
+      pw.series.push_back({p_csv, "t", "predicted_change", w, "", "mismatch work + control work", Style::lines});
+      pw.series.push_back({p_csv, "t", "control_work", w, "", "control work", Style::lines});
+      pw.series.push_back({p_csv, "t", "mismatch_work", w, "", "mismatch work", Style::lines});
+      pw.key = "top left";
       render(pw, out.path("power_" + wf.key));
     }
     for (const auto& name : out.commit()) std::cout << (opt.out_dir / name).string() << '\n';

@@ -50,7 +50,8 @@ std::string kind_name(FieldKind k) { return k == FieldKind::SinglePlane ? "singl
 
 struct Config {
   std::vector<int> dims = {3, 8, 16, 32};
-  double t_min = 1e-6, t_max = 1.0;
+  double t_min = 1e-6, t_max = 1e3;  // the trained model's own R sub-steps reach |T| ~ 1e2
+  double t_table = 1.0;               // max errors of the table and summary: |T| <= t_table
   int per_decade = 4;                 // |T| grid points per decade
   int samples = 64;                   // random (T, p) pairs per (D, field)
   double fit_lo = 3e-3, fit_hi = 0.1; // slope window in |T|
@@ -58,10 +59,10 @@ struct Config {
   std::string weights;                // default: results/model/default.weights.safetensors
   int model_batch = 16, model_horizon = 10;
   double model_radius = 0.9;          // start radii uniform in [0, model_radius)
-  std::vector<double> beta_scales = {1, 10, 100, 1000, 10000};
+  std::vector<double> beta_scales = {1e-4, 1e-3, 1e-2, 1e-1, 1};  // multiples of the model's beta_curl
 
   nlohmann::json json() const {
-    return {{"dims", dims},         {"t_min", t_min},
+    return {{"dims", dims},         {"t_min", t_min},         {"t_table", t_table},
             {"t_max", t_max},       {"per_decade", per_decade},
             {"samples", samples},   {"fit_lo", fit_lo},
             {"fit_hi", fit_hi},     {"fit_floor", fit_floor},
@@ -267,7 +268,7 @@ Figure norm_error_figure(const fs::path& csv, int D, FieldKind kind, const std::
   Figure f;
   f.title = "rotation norm error, " + kind_name(kind) + " fields, D = " + std::to_string(D) + " (" + stat +
             " over samples)";
-  f.x = {"field strength |T| (Frobenius)", "1", true, {}, {}};
+  f.x = {"field strength |T| (Frobenius)", "1", true, {}, 1.0};  // the asymptotic regime; large |T|: model figure
   f.y = {"relative norm error ||p+| - |p-|| / |p-|", "1", true, {}, {}};
   for (RotationVariant v : kVariants)
     f.series.push_back({csv, "T_norm", "norm_error_" + stat,
@@ -282,7 +283,7 @@ Figure norm_error_figure(const fs::path& csv, int D, FieldKind kind, const std::
 Figure dimension_figure(const fs::path& csv, const std::vector<int>& dims, RotationVariant v) {
   Figure f;
   f.title = to_string(v) + ": norm error against dimension (max over samples)";
-  f.x = {"field strength |T| (Frobenius)", "1", true, {}, {}};
+  f.x = {"field strength |T| (Frobenius)", "1", true, {}, 1.0};  // the asymptotic regime; large |T|: model figure
   f.y = {"relative norm error ||p+| - |p-|| / |p-|", "1", true, {}, {}};
   for (int D : dims)
     for (FieldKind k : {FieldKind::SinglePlane, FieldKind::MultiPlane})
@@ -297,7 +298,7 @@ Figure dimension_figure(const fs::path& csv, const std::vector<int>& dims, Rotat
 Figure flow_error_figure(const fs::path& csv, int D) {
   Figure f;
   f.title = "distance from the exact flow exp(2T) p, multi-plane fields, D = " + std::to_string(D);
-  f.x = {"field strength |T| (Frobenius)", "1", true, {}, {}};
+  f.x = {"field strength |T| (Frobenius)", "1", true, {}, 1.0};  // the asymptotic regime; large |T|: model figure
   f.y = {"relative flow error |p+ - exp(2T) p| / |p-|", "1", true, {}, {}};
   // exp is the reference flow itself (its distance is exactly 0), so it has no curve here.
   for (RotationVariant v : kVariants)
@@ -336,8 +337,10 @@ int main(int argc, char** argv) {
       cfg.per_decade = 2;
       cfg.model_batch = 4;
       cfg.model_horizon = 3;
-      cfg.beta_scales = {1, 1000};
+      cfg.beta_scales = {1e-3, 1};
     }
+    if (std::find(cfg.beta_scales.begin(), cfg.beta_scales.end(), 1.0) == cfg.beta_scales.end())
+      throw InputError("rotation: the beta_curl multipliers must include 1 (the model's own coupling)");
     const WorldModel<double> model = load_world_model(cfg.weights);
     const ModelConfig& mc = model.config();
     if (!mc.use_boris) throw InputError("rotation: the model " + cfg.weights + " has no curl field (use_boris false)");
@@ -386,7 +389,7 @@ int main(int argc, char** argv) {
           double max_err = 0, at01 = std::nan("");
           for (size_t t = 0; t < grid.size(); ++t) {
             nm.push_back(cells[t].norm_max), fm.push_back(cells[t].flow_max);
-            max_err = std::max(max_err, cells[t].norm_max);
+            if (grid[t] <= cfg.t_table * (1 + 1e-12)) max_err = std::max(max_err, cells[t].norm_max);
             if (std::abs(std::log10(grid[t] / 0.1)) < 1e-9) at01 = cells[t].norm_max;
           }
           slopes.row({cfg.dims[d], kind_name(kinds[k]), to_string(kVariants[v]),
@@ -458,7 +461,10 @@ int main(int argc, char** argv) {
     CsvWriter ms(out.path("model.csv"), header,
                  {"beta_curl", "beta_scale", "variant", "events", "T_norm_median", "T_norm_max", "norm_error_max",
                   "norm_error_mean"});
-    std::map<std::pair<size_t, std::string>, std::pair<double, double>> model_stats;  // -> (T max, err max)
+    struct ModelStats {
+      double T_median = 0, T_max = 0, err_max = 0, err_mean = 0;
+    };
+    std::map<std::pair<size_t, std::string>, ModelStats> model_stats;
     for (size_t i = 0; i + 1 < n_model; ++i) {
       const double scale = cfg.beta_scales[i / nv], beta = mc.beta_curl * scale;
       const std::string vname = to_string(kVariants[i % nv]);
@@ -472,7 +478,7 @@ int main(int argc, char** argv) {
       }
       std::sort(Ts.begin(), Ts.end());
       ms.row({beta, scale, vname, Ts.size(), Ts[Ts.size() / 2], Ts.back(), emax, emean});
-      model_stats[{i / nv, vname}] = {Ts.back(), emax};
+      model_stats[{i / nv, vname}] = {Ts[Ts.size() / 2], Ts.back(), emax, emean};
     }
     ev.close();
     ms.close();
@@ -485,9 +491,12 @@ int main(int argc, char** argv) {
       const CsvTable r = st.where("dim", std::to_string(D)).where("field", field).where("variant", v);
       return r.numbers(col).at(0);
     };
+    // Largest norm error over |T| <= t_table (the asymptotic regime the table and figures show).
     auto max_at = [&](int D, const std::string& v, const std::string& field) {
       double m = 0;
-      for (const SyntheticCell& c : curves.at({D, field, v})) m = std::max(m, c.norm_max);
+      const auto& cells = curves.at({D, field, v});
+      for (size_t t = 0; t < grid.size(); ++t)
+        if (grid[t] <= cfg.t_table * (1 + 1e-12)) m = std::max(m, cells[t].norm_max);
       return m;
     };
     auto max_over = [&](const std::string& v, const std::string& field, bool skip_d3) {
@@ -502,12 +511,11 @@ int main(int argc, char** argv) {
     sum.add("fit_floor", cfg.fit_floor, "errors below this are rounding and are not fitted");
     sum.add("probe_t", 0.1, "the |T| of the *_at_tenth errors");
     sum.add("t_grid_max", grid.back(), "largest |T| of the synthetic grid");
+    sum.add("t_table", cfg.t_table, "the max_* errors of the table and the summary are over |T| <= t_table");
     sum.add("samples", cfg.samples, "random (T, p) pairs per dimension and field");
-    {
-      std::string dims;
-      for (int D : cfg.dims) dims += (dims.empty() ? "" : ", ") + std::to_string(D);
-      sum.add("dims", dims, "the dimensions of the synthetic fields");
-    }
+    sum.add("dim_min", *std::min_element(cfg.dims.begin(), cfg.dims.end()), "smallest dimension of the synthetic fields");
+    sum.add("dim_max", *std::max_element(cfg.dims.begin(), cfg.dims.end()), "largest dimension of the synthetic fields");
+    sum.add("dim_count", cfg.dims.size(), "number of dimensions of the synthetic fields");
     sum.add("boris_reference_slope_multi", slope_of(Dref, "multi-plane", "boris-reference", "norm_error_slope"),
             "log-log slope of the boris-reference norm error against |T|, multi-plane fields");
     sum.add("boris_reference_slope_single", slope_of(Dref, "single-plane", "boris-reference", "norm_error_slope"),
@@ -539,22 +547,28 @@ int main(int argc, char** argv) {
             "Cayley map max norm error over every D, field and |T| (rounding)");
     sum.add("exp_max_error", std::max(max_over("exp", "multi-plane", false), max_over("exp", "single-plane", false)),
             "exp(2T) max norm error over every D, field and |T| (rounding)");
-    const size_t last = cfg.beta_scales.size() - 1;
+    // The model's own coupling (multiplier 1) and the smallest multiplier.
+    const size_t own = std::find(cfg.beta_scales.begin(), cfg.beta_scales.end(), 1.0) - cfg.beta_scales.begin();
+    const size_t small = std::min_element(cfg.beta_scales.begin(), cfg.beta_scales.end()) - cfg.beta_scales.begin();
     sum.add("model_beta_curl", mc.beta_curl, "beta_curl of the model");
-    sum.add("model_t_max", model_stats.at({0, "boris-reference"}).first,
+    sum.add("model_events", runs[0].events.size(), "R sub-steps (sample x step) per model run");
+    sum.add("model_t_median", model_stats.at({own, "boris-reference"}).T_median,
+            "median |T| of the R sub-steps in the model's rollouts at its own beta_curl");
+    sum.add("model_t_max", model_stats.at({own, "boris-reference"}).T_max,
             "largest |T| of any R sub-step in the model's rollouts at its own beta_curl");
-    sum.add("model_boris_reference_max_error", model_stats.at({0, "boris-reference"}).second,
-            "boris-reference max norm error over the model's rollouts at its own beta_curl");
-    sum.add("model_cayley_max_error", model_stats.at({0, "cayley"}).second,
-            "Cayley max norm error over the model's rollouts at its own beta_curl");
-    sum.add("model_big_beta_scale", cfg.beta_scales[last], "largest beta_curl multiplier of the model runs");
-    sum.add("model_big_t_max", model_stats.at({last, "boris-reference"}).first,
-            "largest |T| in the model's rollouts at the largest beta_curl multiplier");
+    sum.add("model_small_beta_scale", cfg.beta_scales[small], "smallest beta_curl multiplier of the model runs");
+    sum.add("model_small_t_max", model_stats.at({small, "boris-reference"}).T_max,
+            "largest |T| in the model's rollouts at the smallest beta_curl multiplier");
     for (RotationVariant v : kVariants) {
       std::string key = to_string(v);
       std::replace(key.begin(), key.end(), '-', '_');
-      sum.add("model_big_" + key + "_max_error", model_stats.at({last, to_string(v)}).second,
-              to_string(v) + " max norm error in the model's rollouts at the largest beta_curl multiplier");
+      const ModelStats& o = model_stats.at({own, to_string(v)});
+      sum.add("model_" + key + "_max_error", o.err_max,
+              to_string(v) + " max norm error over the model's rollouts at its own beta_curl");
+      sum.add("model_" + key + "_mean_error", o.err_mean,
+              to_string(v) + " mean norm error over the model's rollouts at its own beta_curl");
+      sum.add("model_small_" + key + "_max_error", model_stats.at({small, to_string(v)}).err_max,
+              to_string(v) + " max norm error in the model's rollouts at the smallest beta_curl multiplier");
     }
     sum.add("self_check", self_check, "max |z| difference between the instrumented loop and cwm::rollout()");
     sum.write(out, header);

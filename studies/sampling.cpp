@@ -51,6 +51,18 @@ using namespace cwm::study;
 namespace fs = std::filesystem;
 
 const std::vector<std::string> kSchemes = {"BAOAB", "ABOBA", "OBABO", "BABO", "seed"};
+// On the ball also the seed step with the exact geodesic drift and exact factors: it separates
+// the two ways the seed step departs from Langevin dynamics (1.5 h of kick, and a drift that
+// leaves p unchanged). On the flat metric every drift is the same, so it would repeat `seed`.
+const std::string kSeedGeodesic = "seed-geodesic";
+const std::vector<std::string> kBallSchemes = {"BAOAB", "ABOBA", "OBABO", "BABO", "seed", kSeedGeodesic};
+
+std::string preset_of(const std::string& s) { return s == kSeedGeodesic ? "seed" : s; }
+SchemeVariants variants_of(const std::string& s) {
+  SchemeVariants v = find_preset(preset_of(s))->variants;
+  if (s == kSeedGeodesic) v.drift = DriftVariant::Geodesic, v.factors = MetricFactors::Exact;
+  return v;
+}
 
 struct Config {
   // Part 1.
@@ -80,6 +92,7 @@ struct Config {
             {"ball_burn", ball_burn},   {"bins", bins},
             {"r_hist_max", r_hist_max}, {"hist_dt", hist_dt},
             {"replicas", replicas},     {"schemes", kSchemes},
+            {"ball_schemes", kBallSchemes},
             {"min_length", 0.0}};
   }
 };
@@ -208,7 +221,7 @@ StepParams params_for(const std::string& scheme, double h, double gamma, double 
   par.gamma = gamma;
   par.T_c = T;
   par.metric = metric;
-  apply_variants(par, find_preset(scheme)->variants);
+  apply_variants(par, variants_of(scheme));
   return par;
 }
 
@@ -237,7 +250,7 @@ Accum run_flat(const Config& cfg, const std::string& scheme, double h, std::uint
 
 Accum run_ball(const Config& cfg, const std::string& scheme, double h, std::uint64_t seed) {
   const StepParams par = params_for(scheme, h, cfg.ball_gamma, cfg.T, Metric::Poincare);
-  Stepper<double> stepper(find_preset(scheme)->scheme(), par);
+  Stepper<double> stepper(find_preset(preset_of(scheme))->scheme(), par);
   const HyperbolicWell<double> field(cfg.dim, cfg.kappa);
   PhiloxNoise<double> noise(seed);
   const int D = cfg.dim;
@@ -290,7 +303,7 @@ Stat stat(const std::vector<double>& v) {
 
 std::string key_of(const std::string& scheme) {
   std::string k = scheme;
-  std::transform(k.begin(), k.end(), k.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(k.begin(), k.end(), k.begin(), [](unsigned char c) { return c == '-' ? '_' : std::tolower(c); });
   return k;
 }
 
@@ -344,19 +357,19 @@ int main(int argc, char** argv) {
       int replica;
     };
     std::vector<Item> items;
-    for (size_t s = 0; s < kSchemes.size(); ++s) {
+    for (size_t s = 0; s < kBallSchemes.size(); ++s)
       for (size_t d = 0; d < cfg.ball_dts.size(); ++d)
         for (int r = 0; r < cfg.replicas; ++r) items.push_back({1, s, d, r});
+    for (size_t s = 0; s < kSchemes.size(); ++s)
       for (size_t d = 0; d < cfg.flat_dts.size(); ++d)
         for (int r = 0; r < cfg.replicas; ++r) items.push_back({0, s, d, r});
-    }
     Progress progress("sampling", items.size());
     std::vector<Accum> acc(items.size());
     parallel_for(items.size(), opt.threads, [&](size_t i) {
       const Item& it = items[i];
       const std::uint64_t seed = derive_seed(opt.seed, (it.part * 64 + it.scheme) * 4096 + it.dt * 256 + it.replica);
       acc[i] = it.part == 0 ? run_flat(cfg, kSchemes[it.scheme], cfg.flat_dts[it.dt], seed)
-                            : run_ball(cfg, kSchemes[it.scheme], cfg.ball_dts[it.dt], seed);
+                            : run_ball(cfg, kBallSchemes[it.scheme], cfg.ball_dts[it.dt], seed);
       progress.advance();
     });
     auto replicas_of = [&](int part, size_t s, size_t d) {
@@ -416,7 +429,7 @@ int main(int argc, char** argv) {
                  {"scheme", "dt", "bin", "r_lo", "r_hi", "r_mid", "density", "density_se", "density_exact"});
     std::map<std::pair<std::string, double>, Stat> ball_rho, ball_tkin, ball_tconf, ball_tv;
     std::map<std::pair<std::string, double>, double> ball_tv_pooled;
-    for (size_t s = 0; s < kSchemes.size(); ++s)
+    for (size_t s = 0; s < kBallSchemes.size(); ++s)
       for (size_t d = 0; d < cfg.ball_dts.size(); ++d) {
         const double h = cfg.ball_dts[d];
         std::vector<double> rho2, tk, tc, tv;
@@ -429,7 +442,7 @@ int main(int argc, char** argv) {
           rho2.push_back(a->x2), tk.push_back(a->p2), tc.push_back(a->grad2 / a->lap), tv.push_back(t);
           hists.push_back(a->hist);
           clamped += a->clamped;
-          br.row({kSchemes[s], h, r++, a->x2, a->p2, a->grad2 / a->lap, t, a->clamped});
+          br.row({kBallSchemes[s], h, r++, a->x2, a->p2, a->grad2 / a->lap, t, a->clamped});
         }
         // The pooled histogram's distance: its statistical floor is lower than one replica's.
         double pooled_tv = 0;
@@ -439,13 +452,13 @@ int main(int argc, char** argv) {
           const Stat sf = stat(f);
           pooled_tv += 0.5 * std::abs(sf.mean - bin_exact[k]);
           const double lo = cfg.r_hist_max * k / cfg.bins, hi = cfg.r_hist_max * (k + 1) / cfg.bins, w = hi - lo;
-          bh.row({kSchemes[s], h, k, lo, hi, 0.5 * (lo + hi), sf.mean / w, sf.se / w, bin_exact[k] / w});
+          bh.row({kBallSchemes[s], h, k, lo, hi, 0.5 * (lo + hi), sf.mean / w, sf.se / w, bin_exact[k] / w});
         }
         const Stat sr = stat(rho2), sk = stat(tk), sc = stat(tc), st = stat(tv);
-        bc.row({kSchemes[s], h, sr.mean, sr.se, rho2_exact, sr.mean / rho2_exact - 1, sr.se / rho2_exact, sk.mean, sk.se,
+        bc.row({kBallSchemes[s], h, sr.mean, sr.se, rho2_exact, sr.mean / rho2_exact - 1, sr.se / rho2_exact, sk.mean, sk.se,
                 sc.mean, sc.se, cfg.T, st.mean, st.se, pooled_tv, clamped});
-        ball_rho[{kSchemes[s], h}] = sr, ball_tkin[{kSchemes[s], h}] = sk, ball_tconf[{kSchemes[s], h}] = sc;
-        ball_tv[{kSchemes[s], h}] = st, ball_tv_pooled[{kSchemes[s], h}] = pooled_tv;
+        ball_rho[{kBallSchemes[s], h}] = sr, ball_tkin[{kBallSchemes[s], h}] = sk, ball_tconf[{kBallSchemes[s], h}] = sc;
+        ball_tv[{kBallSchemes[s], h}] = st, ball_tv_pooled[{kBallSchemes[s], h}] = pooled_tv;
       }
     br.close();
     bc.close();
@@ -482,6 +495,21 @@ int main(int argc, char** argv) {
     sum.add("flat_max_z_score", max_z,
             "largest |sampled - exact discrete| / standard error of <x^2>, <p^2> over schemes and dt (flat)", 3);
     sum.add("replicas", cfg.replicas, "independent replicas per scheme and dt");
+    sum.add("omega", cfg.omega, "flat oscillator frequency", 3);
+    sum.add("kt", cfg.kT, "flat oscillator temperature kT", 3);
+    sum.add("gamma", cfg.gamma, "flat oscillator friction", 3);
+    sum.add("flat_batch", cfg.flat_batch, "particles per flat replica");
+    sum.add("flat_steps", cfg.flat_steps, "steps per flat replica after burn-in");
+    sum.add("flat_burn", cfg.flat_burn, "burn-in steps per flat replica");
+    sum.add("flat_dt_min", cfg.flat_dts.front(), "smallest dt of the flat sweep", 3);
+    sum.add("ball_dim", cfg.dim, "dimension of the ball runs");
+    sum.add("ball_gamma", cfg.ball_gamma, "friction of the ball runs", 3);
+    sum.add("ball_batch", cfg.ball_batch, "particles per ball replica");
+    sum.add("ball_steps", cfg.ball_steps, "steps per ball replica after burn-in");
+    sum.add("ball_burn", cfg.ball_burn, "burn-in steps per ball replica");
+    sum.add("ball_dt_min", cfg.ball_dts.front(), "smallest dt of the ball sweep", 3);
+    sum.add("bins", cfg.bins, "radius histogram bins");
+    sum.add("r_hist_max", cfg.r_hist_max, "upper end of the radius histogram", 3);
     const double hf = cfg.flat_dts.back();
     sum.add("flat_dt_max", hf, "largest dt of the flat sweep", 3);
     const double hm = cfg.flat_dts[cfg.flat_dts.size() / 2];
@@ -502,10 +530,25 @@ int main(int argc, char** argv) {
     sum.add("ball_temperature", cfg.T, "temperature of the ball runs", 3);
     sum.add("ball_kappa", cfg.kappa, "stiffness of the hyperbolic well", 3);
     sum.add("ball_rho2_exact", rho2_exact, "exact <rho^2> of the hyperbolic well", 4);
+    sum.add("ball_rho2_exact_force15", RadialLaw{std::sqrt(cfg.T / (1.5 * cfg.kappa))}.mean_rho2(),
+            "exact <rho^2> of the well with force x 1.5 (kappa x 1.5), the law the seed step's kicks aim at", 4);
     const double hb = cfg.ball_dts.back();
     sum.add("ball_dt_max", hb, "largest dt of the ball sweep", 3);
     sum.add("hist_dt", cfg.hist_dt, "dt of the histogram figure", 3);
-    for (const std::string& s : kSchemes) {
+    {
+      // The smallest ball dt at which a scheme's samples reach the projection radius (NaN: none).
+      const CsvTable bt = CsvTable::read(out.path("ball.csv"));
+      for (const std::string& s : kBallSchemes) {
+        double first = std::nan("");
+        const CsvTable r = bt.where("scheme", s);
+        const std::vector<double> dts = r.numbers("dt"), cl = r.numbers("clamped");
+        for (size_t i = 0; i < dts.size(); ++i)
+          if (cl[i] > 0 && std::isnan(first)) first = dts[i];
+        sum.add("ball_" + key_of(s) + "_clamp_dt", first,
+                s + ": smallest dt with samples at the projection radius 0.99 (NaN: none)", 3);
+      }
+    }
+    for (const std::string& s : kBallSchemes) {
       const std::string k = key_of(s);
       sum.add("ball_" + k + "_rho2_rel_error_max", ball_rho.at({s, hb}).mean / rho2_exact - 1,
               s + ": relative error of <rho^2> at the largest ball dt", 3);
@@ -547,45 +590,49 @@ int main(int argc, char** argv) {
       f.key = "outside right top";
       render(f, out.path("flat_x2"));
 
-      Figure t;
-      t.title = "flat harmonic oscillator: kinetic (<p^2>) and configurational (<|grad Phi|^2>/<Laplacian Phi>) temperature";
-      t.x = {"time step dt", "time units", false, {}, {}};
-      t.y = {"temperature", "units of kT", false, {}, {}};
-      for (const std::string& s : kSchemes) {
-        t.series.push_back({f_csv, "dt", "T_kin", {{"scheme", s}}, "T_kin_se", s + " T_kin", Style::linespoints});
-        t.series.push_back({f_csv, "dt", "T_conf", {{"scheme", s}}, "T_conf_se", s + " T_conf", Style::points});
+      for (const auto& [col, what] : {std::pair<std::string, std::string>{"T_kin", "kinetic temperature <p^2>"},
+                                      {"T_conf", "configurational temperature <|grad Phi|^2> / <Laplacian Phi>"}}) {
+        Figure t;
+        t.title = "flat harmonic oscillator: " + what + " (+- s.e. over replicas)";
+        t.x = {"time step dt", "time units", false, {}, {}};
+        t.y = {col, "units of kT", false, {}, {}};
+        for (const std::string& s : kSchemes)
+          t.series.push_back({f_csv, "dt", col, {{"scheme", s}}, col + "_se", s, Style::linespoints});
+        t.key = "outside right top";
+        render(t, out.path("flat_" + col));
       }
-      t.key = "outside right top";
-      render(t, out.path("flat_temperatures"));
     }
     {
       Figure f;
       f.title = "Poincare ball, hyperbolic well: relative error of <rho^2> (+- s.e. over replicas)";
       f.x = {"time step dt", "time units", false, {}, {}};
-      f.y = {"<rho^2> / <rho^2>_exact - 1", "dimensionless", false, {}, {}};
-      for (const std::string& s : kSchemes)
+      // Clipped to [-1, 1]: the seed step's unstable large-dt runs would otherwise flatten every other curve.
+      f.y = {"<rho^2> / <rho^2>_exact - 1 (clipped to [-1, 1])", "dimensionless", false, -1.0, 1.0};
+      for (const std::string& s : kBallSchemes)
         f.series.push_back({b_csv, "dt", "rho2_rel_error", {{"scheme", s}}, "rho2_rel_error_se", s, Style::linespoints});
       f.key = "outside right top";
       render(f, out.path("ball_rho2"));
 
-      Figure t;
-      t.title = "Poincare ball: kinetic <lambda^-2 |p|^2>/D and configurational <|grad Phi|_g^2>/<Delta_g Phi> temperature";
-      t.x = {"time step dt", "time units", false, {}, {}};
-      t.y = {"temperature", "units of T_c", false, {}, {}};
-      for (const std::string& s : kSchemes) {
-        t.series.push_back({b_csv, "dt", "T_kin", {{"scheme", s}}, "T_kin_se", s + " T_kin", Style::linespoints});
-        t.series.push_back({b_csv, "dt", "T_conf", {{"scheme", s}}, "T_conf_se", s + " T_conf", Style::points});
+      for (const auto& [col, what] :
+           {std::pair<std::string, std::string>{"T_kin", "kinetic temperature <lambda^-2 |p|^2> / D"},
+            {"T_conf", "configurational temperature <|grad Phi|_g^2> / <Delta_g Phi>"}}) {
+        Figure t;
+        t.title = "Poincare ball: " + what + " (+- s.e. over replicas)";
+        t.x = {"time step dt", "time units", false, {}, {}};
+        t.y = {col + " (clipped to [0, 2 T_c])", "units of T_c", false, 0.0, 2 * cfg.T};
+        for (const std::string& s : kBallSchemes)
+          t.series.push_back({b_csv, "dt", col, {{"scheme", s}}, col + "_se", s, Style::linespoints});
+        t.series.push_back({b_csv, "dt", "T", {{"scheme", "BAOAB"}}, "", "T_c (exact)", Style::lines});
+        t.key = "outside right top";
+        render(t, out.path("ball_" + col));
       }
-      t.series.push_back({b_csv, "dt", "T", {{"scheme", "BAOAB"}}, "", "T_c (exact)", Style::lines});
-      t.key = "outside right top";
-      render(t, out.path("ball_temperatures"));
 
       Figure h;
       h.title = "Poincare ball: radius histogram at dt = " + format_double(cfg.hist_dt) + " against the exact marginal";
       h.x = {"Euclidean radius r = |z|", "dimensionless", false, {}, {}};
       h.y = {"probability density of r", "1 / radius", false, {}, {}};
       const fs::path h_csv = out.path("ball_histogram.csv");
-      for (const std::string& s : kSchemes)
+      for (const std::string& s : kBallSchemes)
         h.series.push_back({h_csv, "r_mid", "density", {{"scheme", s}, {"dt", format_double(cfg.hist_dt)}}, "density_se", s,
                             Style::points});
       h.series.push_back({out.path("ball_exact_density.csv"), "r", "density_exact", {}, "", "exact", Style::lines});
@@ -596,7 +643,7 @@ int main(int argc, char** argv) {
       tv.title = "Poincare ball: total-variation distance of the pooled radius histogram from the exact law";
       tv.x = {"time step dt", "time units", false, {}, {}};
       tv.y = {"TV distance", "dimensionless", true, {}, {}};
-      for (const std::string& s : kSchemes)
+      for (const std::string& s : kBallSchemes)
         tv.series.push_back({b_csv, "dt", "tv_pooled", {{"scheme", s}}, "", s, Style::linespoints});
       tv.key = "outside right top";
       render(tv, out.path("ball_tv"));

@@ -1,0 +1,138 @@
+// Smoke test of the convergence, energy_drift and sampling studies: each runs with --quick into a
+// scratch --out-dir, writes its files, and its headline numbers are finite; a second run with
+// another --threads reproduces every CSV byte for byte.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common/csv.hpp"
+#include "common/summary.hpp"
+#include "studies/study_test_support.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using cwm::study::CsvTable;
+using cwm::study::testing::ScratchDir;
+using cwm::study::testing::slurp;
+
+struct StudyCase {
+  std::string name;
+  std::vector<std::string> files;     // must exist after the run (figures: the stem, .png and .svg checked)
+  std::vector<std::string> figures;
+  std::vector<std::string> headline;  // summary keys that must be finite numbers
+};
+
+const std::vector<StudyCase>& cases() {
+  static const std::vector<StudyCase> c = {
+      {"convergence",
+       {"summary.csv", "errors.csv", "orders.csv", "references.csv", "table_orders.csv", "table_rotation_orders.csv"},
+       {"presets_harmonic", "presets_world_model", "seed_systems", "drifts_hamiltonian", "drifts_stated",
+        "rotations_curl_multi", "rotations_world_model"},
+       {"baoab_order", "aboba_order", "obabo_order", "babo_order", "vv_order", "baoab_strang_order", "baoab_wm_order",
+        "seed_exact_order", "seed_geodesic_order", "baoab_seed_drift_order", "baoab_naive_order_curl",
+        "seed_best_error", "reference_floor"}},
+      {"energy_drift",
+       {"summary.csv", "energy.csv", "growth.csv", "h_scaling.csv", "world_model.csv", "world_model_power.csv"},
+       {"envelope_harmonic", "variants_curl_multi", "energy_error", "h_scaling", "energy_world_model",
+        "energy_world_model_design_sign", "power_world_model_design_sign"},
+       {"baoab_envelope", "baoab_growth", "seed_envelope", "aboba_envelope", "baoab_h_slope", "wm_flip_baoab_energy_error_max",
+        "wm_flip_baoab_mismatch_rel", "wm_flip_baoab_dense_change", "wm_flip_baoab_dense_control_work",
+        "wm_flip_baoab_dense_mismatch_work", "wm_baoab_mismatch_rel"}},
+      {"sampling",
+       {"summary.csv", "flat.csv", "flat_replicas.csv", "flat_exact.csv", "ball.csv", "ball_replicas.csv",
+        "ball_histogram.csv", "ball_exact_density.csv", "table_flat.csv"},
+       {"flat_x2", "flat_T_kin", "flat_T_conf", "ball_rho2", "ball_T_kin", "ball_T_conf", "radial_density", "ball_tv"},
+       {"closed_form_vs_lyapunov", "flat_max_z_score", "flat_baoab_x2_rel_error_max", "flat_seed_x2_rel_error_max",
+        "flat_aboba_tkin_max", "ball_rho2_exact", "ball_baoab_rho2_rel_error_max", "ball_seed_tconf_max",
+        "ball_obabo_tv_hist"}},
+  };
+  return c;
+}
+
+fs::path study_binary(const std::string& name) { return fs::path(CWM_BINARY_DIR) / "studies" / name; }
+
+int run(const std::string& cmd) {
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// Runs `study --quick --out-dir dir --threads n`; returns the exit code.
+int run_quick(const std::string& study, const fs::path& dir, int threads) {
+  return run(study_binary(study).string() + " --quick --out-dir '" + dir.string() + "' --threads " +
+             std::to_string(threads) + " >'" + (dir.string() + ".out") + "' 2>'" + (dir.string() + ".err") + "' </dev/null");
+}
+
+class S2Smoke : public ::testing::TestWithParam<StudyCase> {};
+
+TEST_P(S2Smoke, QuickRunWritesFilesWithFiniteHeadlinesAndIsThreadIndependent) {
+  const StudyCase& c = GetParam();
+  ASSERT_TRUE(fs::exists(study_binary(c.name)))
+      << study_binary(c.name) << " is missing: build the target `" << c.name << "` first";
+  ScratchDir scratch;
+  const fs::path one = scratch.path() / "threads1", two = scratch.path() / "threads2";
+  ASSERT_EQ(run_quick(c.name, one, 1), 0) << slurp(one.string() + ".err");
+
+  for (const std::string& f : c.files) EXPECT_TRUE(fs::exists(one / f)) << c.name << ": missing " << f;
+  for (const std::string& f : c.figures)
+    for (const char* ext : {".png", ".svg"}) {
+      const fs::path p = one / (f + ext);
+      EXPECT_TRUE(fs::exists(p) && fs::file_size(p) > 0) << c.name << ": missing figure " << p.filename();
+    }
+  // No staging directory is left behind.
+  for (const auto& e : fs::directory_iterator(one))
+    EXPECT_FALSE(e.path().filename().string().starts_with(".staging")) << e.path();
+
+  const CsvTable summary = CsvTable::read(one / "summary.csv");
+  EXPECT_EQ(summary.meta("study"), c.name);
+  EXPECT_EQ(summary.meta("quick"), "true");
+  std::map<std::string, std::string> values;
+  for (const auto& e : cwm::study::read_summary(summary)) values[e.key] = e.value;
+  for (const std::string& k : c.headline) {
+    ASSERT_TRUE(values.count(k)) << c.name << ": summary has no key " << k;
+    double v = 0;
+    ASSERT_TRUE(cwm::study::parse_double(values[k], v)) << c.name << ": " << k << " = '" << values[k] << "'";
+    EXPECT_TRUE(std::isfinite(v)) << c.name << ": " << k << " = " << values[k];
+  }
+
+  // Every CSV is the same with two threads: the work split decides when items run, never what they compute.
+  ASSERT_EQ(run_quick(c.name, two, 2), 0) << slurp(two.string() + ".err");
+  for (const auto& e : fs::directory_iterator(one)) {
+    if (e.path().extension() != ".csv") continue;
+    const fs::path other = two / e.path().filename();
+    ASSERT_TRUE(fs::exists(other)) << other;
+    EXPECT_EQ(slurp(e.path()), slurp(other)) << c.name << ": " << e.path().filename() << " depends on --threads";
+  }
+}
+
+// Known closed-form facts the quick runs must already show.
+TEST(S2SmokeFacts, QuickNumbersHaveTheExpectedSizes) {
+  ScratchDir scratch;
+  const fs::path conv = scratch.path() / "convergence", samp = scratch.path() / "sampling";
+  ASSERT_EQ(run_quick("convergence", conv, 2), 0) << slurp(conv.string() + ".err");
+  ASSERT_EQ(run_quick("sampling", samp, 2), 0) << slurp(samp.string() + ".err");
+  std::map<std::string, double> v;
+  for (const fs::path& d : {conv, samp})
+    for (const auto& e : cwm::study::read_summary(CsvTable::read(d / "summary.csv"))) {
+      double x = 0;
+      if (cwm::study::parse_double(e.value, x)) v[e.key] = x;
+    }
+  // Palindromic presets are second order, BABO (a Lie splitting of Verlet and O) first order.
+  EXPECT_NEAR(v.at("baoab_order"), 2.0, 0.1);
+  EXPECT_NEAR(v.at("obabo_order"), 2.0, 0.1);
+  EXPECT_NEAR(v.at("babo_order"), 1.0, 0.15);
+  // The linear-map analysis: closed forms = Lyapunov solution to rounding.
+  EXPECT_LT(v.at("closed_form_vs_lyapunov"), 1e-12);
+  EXPECT_NEAR(v.at("flat_seed_x2_exact_max"), 2.0 / 3.0, 1e-12);  // force x 1.5: <x^2> = kT / (1.5 omega^2)
+}
+
+INSTANTIATE_TEST_SUITE_P(Studies, S2Smoke, ::testing::ValuesIn(cases()),
+                         [](const ::testing::TestParamInfo<StudyCase>& i) { return i.param.name; });
+
+}  // namespace
