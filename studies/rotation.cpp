@@ -535,18 +535,18 @@ int main(int argc, char** argv) {
     sum.add("naive_error_at_tenth", slope_of(Dref, "multi-plane", "naive", "norm_error_at_0.1"),
             "naive max norm error at |T| = 0.1, multi-plane fields");
     sum.add("boris_reference_max_error", max_over("boris-reference", "multi-plane", false),
-            "boris-reference max norm error over every D and |T| <= t_max, multi-plane fields");
+            "boris-reference max norm error over every D and |T| <= t_table, multi-plane fields");
     sum.add("boris_single_max_error", max_over("boris", "single-plane", false),
-            "classic Boris max norm error over every D and |T|, single-plane fields (rounding)");
+            "classic Boris max norm error over every D and |T| <= t_table, single-plane fields (rounding)");
     if (std::find(cfg.dims.begin(), cfg.dims.end(), 3) != cfg.dims.end())
       sum.add("boris_dthree_multi_max_error", max_at(3, "boris", "multi-plane"),
-              "classic Boris max norm error for D = 3 random fields (every 3 x 3 antisymmetric T is one plane)");
+              "classic Boris max norm error for D = 3 random fields, |T| <= t_table (every 3 x 3 antisymmetric T is one plane)");
     sum.add("boris_multi_max_error", max_over("boris", "multi-plane", true),
-            "classic Boris max norm error over D > 3 and |T|, multi-plane fields");
+            "classic Boris max norm error over D > 3 and |T| <= t_table, multi-plane fields");
     sum.add("cayley_max_error", std::max(max_over("cayley", "multi-plane", false), max_over("cayley", "single-plane", false)),
-            "Cayley map max norm error over every D, field and |T| (rounding)");
+            "Cayley map max norm error over every D, field and |T| <= t_table (rounding)");
     sum.add("exp_max_error", std::max(max_over("exp", "multi-plane", false), max_over("exp", "single-plane", false)),
-            "exp(2T) max norm error over every D, field and |T| (rounding)");
+            "exp(2T) max norm error over every D, field and |T| <= t_table (rounding)");
     // The model's own coupling (multiplier 1) and the smallest multiplier.
     const size_t own = std::find(cfg.beta_scales.begin(), cfg.beta_scales.end(), 1.0) - cfg.beta_scales.begin();
     const size_t small = std::min_element(cfg.beta_scales.begin(), cfg.beta_scales.end()) - cfg.beta_scales.begin();

@@ -24,6 +24,7 @@
 // kinetic temperature <lambda^-2 |p|^2> / D and configurational temperature
 // <|grad Phi|_g^2> / <Laplace-Beltrami Phi> (both equal T under the exact law) with T.
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <iostream>
 #include <map>
@@ -628,7 +629,9 @@ int main(int argc, char** argv) {
       }
 
       Figure h;
-      h.title = "Poincare ball: radius histogram at dt = " + format_double(cfg.hist_dt) + " against the exact marginal";
+      char dt_text[32];
+      std::snprintf(dt_text, sizeof dt_text, "%g", cfg.hist_dt);  // a title, not data: %.17g would print 0.40000000000000002
+      h.title = std::string("Poincare ball: radius histogram at dt = ") + dt_text + " against the exact marginal";
       h.x = {"Euclidean radius r = |z|", "dimensionless", false, {}, {}};
       h.y = {"probability density of r", "1 / radius", false, {}, {}};
       const fs::path h_csv = out.path("ball_histogram.csv");

@@ -32,7 +32,9 @@
 // The geodesic drift always uses the exact factors: it is the exact flow of the continuous
 // model, so the reference's epsilons have no meaning for it. If V_alg > 0 the speed is
 // squashed as the velocity is in the other variants (|v| -> V_alg |v| / (V_alg + |v|)), and p is
-// transported without being rescaled.
+// transported without being rescaled. When the reference's projection to radius 0.99 acts, p
+// keeps its direction gyr[z0, y] p0 and its metric speed |p| / lambda at the projected point, so
+// the drift conserves K exactly even then.
 //
 // Implementation: every variant moves z (and the geodesic drift p) inside span{z, p}. Each row
 // is therefore one pass for the three dot products |z|^2, <z,p>, |p|^2, scalar algebra for the
@@ -202,9 +204,13 @@ void drift_geodesic(Mat<T>& z, Mat<T>& p, double tau, double V_alg, Geometry g) 
     const T Ag = -zp * y2 + yp + T(2) * zy * yp;
     const T Bg = -yp * zz - zp;
     const T z1 = detail::span_sq(ez, ep, zz, zp, pp);
-    const T scale = (T(2) / (T(1) - z1)) / lambda0;  // lambda(z1) / lambda(z)
-    const T qz = scale * T(2) * Ag / den, qp = scale * (T(1) + T(2) * Bg * kappa / den);
     const T f = detail::projection_factor(z1);
+    // lambda(z1) / lambda(z) at the point z actually lands on: f^2 z1 after the projection
+    // (f = 1 exactly when it does not act). Scaling by lambda at the unprojected z1 instead would
+    // pump energy: each projected step would multiply K by (lambda(z1) / lambda(0.99))^2, which
+    // grows |p| exponentially at the clamp and overflows once tanh saturates (z1 = 1).
+    const T scale = (T(2) / (T(1) - f * f * z1)) / lambda0;
+    const T qz = scale * T(2) * Ag / den, qp = scale * (T(1) + T(2) * Bg * kappa / den);
     const T fz = f * ez, fp = f * ep;
     for (Index i = 0; i < D; ++i) {
       const T zi = zr[i], pi = pr[i];

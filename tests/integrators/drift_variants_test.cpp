@@ -36,6 +36,26 @@ double kinetic(const Mat<double>& z, const Mat<double>& p, Index b) {
   return 0.5 * o * o * p.row(b).squaredNorm();
 }
 
+// Near the boundary the drift overshoots radius 0.99 and is projected back: the kinetic energy
+// at the projected point is still K0 (scaling p by lambda at the unprojected point would multiply
+// K by (lambda(z1) / lambda(0.99))^2 per step), and long outward pushes stay finite.
+TEST(GeodesicDrift, KeepsTheKineticEnergyWhenTheProjectionActs) {
+  Mat<double> z(3, 4), p(3, 4);
+  z << 0.95, 0, 0, 0, 0, 0.9, 0.1, 0, 0.5, 0.5, 0.5, 0.4;
+  p << 400, 10, 0, 0, 0, 300, 0, 0, 1e3, 1e3, 1e3, 1e3;
+  const Mat<double> z0 = z, p0 = p;
+  drift_geodesic(z, p, 0.5, 0.0, kExact);
+  for (Index b = 0; b < z.rows(); ++b) {
+    EXPECT_NEAR(z.row(b).norm(), 0.99, 1e-14) << b;  // every row was projected
+    EXPECT_NEAR(kinetic(z, p, b), kinetic(z0, p0, b), 1e-12 * kinetic(z0, p0, b)) << b;
+  }
+  // Repeated outward drifts at the clamp keep |p| fixed instead of growing it.
+  Mat<double> zc = z, pc = p;
+  for (int k = 0; k < 1000; ++k) drift_geodesic(zc, pc, 0.5, 0.0, kExact);
+  EXPECT_TRUE(zc.allFinite() && pc.allFinite());
+  for (Index b = 0; b < z.rows(); ++b) EXPECT_NEAR(pc.row(b).norm(), p.row(b).norm(), 1e-9 * p.row(b).norm()) << b;
+}
+
 TEST(GeodesicDrift, MomentumIsLambdaSquaredTimesVelocity) {
   Mat<double> z0, p0;
   random_state(6, 5, 1, z0, p0);
