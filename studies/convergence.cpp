@@ -43,6 +43,7 @@
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
 #include "common/provenance.hpp"
+#include "common/start_states.hpp"
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
 #include "integrators/fields/field_spec.hpp"
@@ -238,26 +239,6 @@ std::vector<std::string> preset_names() {
 }
 
 // ---- initial conditions and references ----
-
-struct Start {
-  Mat<double> z0, p0;
-};
-
-// Directions uniform on the sphere, radii uniform in [r_min, r_max), Euclidean velocities of
-// fixed speed in uniform directions; p0 = lambda^2 v0 (exact metric).
-Start make_start(int B, int D, double r_min, double r_max, double speed, std::uint64_t seed) {
-  PhiloxNoise<double> noise(seed);
-  Start s{Mat<double>(B, D), Mat<double>(B, D)};
-  Mat<double> v(B, D), u(B, 1);
-  noise.normal(s.z0), noise.normal(v), noise.normal(u);
-  for (Index b = 0; b < B; ++b) {
-    const double r = r_min + (r_max - r_min) * 0.5 * std::erfc(-u(b, 0) / std::sqrt(2.0));
-    s.z0.row(b) *= r / s.z0.row(b).norm();
-    const double o = 0.5 * (1 - r * r);
-    s.p0.row(b) = (speed / v.row(b).norm() / (o * o)) * v.row(b);
-  }
-  return s;
-}
 
 struct Reference {
   Mat<double> z, p;

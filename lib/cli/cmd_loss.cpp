@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "cli/load_model.hpp"
 #include "io/text_file.hpp"
 #include "losses/loss_io.hpp"
 #include "model/model_io.hpp"
@@ -32,10 +33,9 @@ std::function<int()> add_loss(CLI::App& app) {
   s->add_option("--seed", o->seed, "Philox seed for the thermostat and PDE draws the inputs do not carry");
   s->add_flag("--summary", o->summary, "print the loss terms");
   return [o] {
-    const std::string weights = o->weights.empty() ? default_weights_path() : o->weights;
-    std::string config_text;
-    if (!o->config.empty()) config_text = read_text_file(o->config);
-    const WorldModel<double> m = load_world_model(weights, config_text);
+    const CliModel cm = load_cli_model(o->weights, o->config);
+    const std::string& weights = cm.weights;
+    const WorldModel<double>& m = cm.model;
     const io::File in_file = io::read(o->inputs);
     const LossInputs in = read_loss_inputs(in_file, m.config(), o->inputs);
     LossConfig cfg;

@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "cli/load_model.hpp"
 #include "model/model_io.hpp"
 #include "model/rollout_io.hpp"
 
@@ -24,10 +25,9 @@ std::function<int()> add_rollout(CLI::App& app) {
   s->add_option("--seed", o->seed, "seed of the Philox thermostat noise when the inputs carry no input.noise");
   s->add_flag("--summary", o->summary, "print a one-paragraph summary of the rollout");
   return [o] {
-    const std::string weights = o->weights.empty() ? default_weights_path() : o->weights;
-    std::string config_text;
-    if (!o->config.empty()) config_text = read_text_file(o->config);
-    const WorldModel<double> m = load_world_model(weights, config_text);
+    const CliModel cm = load_cli_model(o->weights, o->config);
+    const std::string& weights = cm.weights;
+    const WorldModel<double>& m = cm.model;
     const io::File in_file = io::read(o->inputs);
     const RolloutInputs in = read_rollout_inputs(in_file, m.config(), o->inputs);
     std::unique_ptr<NoiseSource<double>> noise;

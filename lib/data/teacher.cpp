@@ -7,6 +7,7 @@
 #include "geometry/poincare.hpp"
 #include "integrators/fields/analytic.hpp"
 #include "integrators/noise.hpp"
+#include "model/rollout.hpp"
 
 namespace cwm::data {
 
@@ -68,15 +69,7 @@ nlohmann::json with_noise_seed(nlohmann::json j, const TeacherOptions& o) {
 }  // namespace
 
 StepParams step_params_of(const ModelConfig& c) {
-  const CflBounds cfl = cfl_bounds(c.min_length, c.dt, c.gamma_friction, c.T_c, c.latent_dim);
-  StepParams p;
-  p.h = c.dt;
-  p.gamma = c.gamma_friction;
-  p.T_c = c.T_c;
-  p.beta_curl = c.beta_curl;
-  p.F_max = cfl.F_max;
-  p.V_alg = cfl.V_alg;
-  p.cf_max = cfl.cf_max;
+  StepParams p = reference_step_params(c);
   p.rotation_on = true;  // the teacher's curl rotates whether or not the model has Boris
   return p;
 }

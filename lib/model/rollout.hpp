@@ -9,10 +9,8 @@
 
 namespace cwm {
 
-// The stepper parameters of the model's configuration with the reference's variants.
-template <class T>
-StepParams reference_step_params(const WorldModel<T>& m) {
-  const ModelConfig& c = m.config();
+// The stepper parameters of a model configuration with the reference's variants.
+inline StepParams reference_step_params(const ModelConfig& c) {
   const CflBounds cfl = cfl_bounds(c.min_length, c.dt, c.gamma_friction, c.T_c, c.latent_dim);
   StepParams p;
   p.h = c.dt;
@@ -24,6 +22,11 @@ StepParams reference_step_params(const WorldModel<T>& m) {
   p.cf_max = cfl.cf_max;
   p.rotation_on = c.use_boris;
   return p;
+}
+
+template <class T>
+StepParams reference_step_params(const WorldModel<T>& m) {
+  return reference_step_params(m.config());
 }
 
 template <class T>

@@ -44,10 +44,15 @@ std::filesystem::path source_dir() { return std::filesystem::path(CWM_SOURCE_DIR
 
 std::string git_revision(const std::filesystem::path& dir) {
   const std::string git = "git -C " + shell_quote(dir.string());
-  CommandResult head = run(git + " rev-parse HEAD 2>/dev/null");
-  while (!head.output.empty() && (head.output.back() == '\n' || head.output.back() == '\r'))
-    head.output.pop_back();
+  auto trimmed = [](CommandResult r) {
+    while (!r.output.empty() && (r.output.back() == '\n' || r.output.back() == '\r')) r.output.pop_back();
+    return r;
+  };
+  CommandResult head = trimmed(run(git + " rev-parse HEAD 2>/dev/null"));
   if (!head.ok || head.output.empty()) return "unknown";
+  const CommandResult code =
+      trimmed(run(git + " log -1 --format=%H -- . ':(exclude)results' ':(exclude)paper' 2>/dev/null"));
+  if (code.ok && code.output.size() == head.output.size()) head.output = code.output;
   const CommandResult status =
       run(git + " status --porcelain -- . ':(exclude)results' ':(exclude)paper' 2>/dev/null");
   if (!status.ok) return "unknown";

@@ -231,7 +231,7 @@ TEST_P(Primitives, LaplacianCombinationReverse) {
   EXPECT_TRUE(gradient_agrees(f, {Vall}, {Mat<double>(dV)}, rng, 3, 1e-9, 1e-4));
 }
 
-INSTANTIATE_TEST_SUITE_P(Dimensions, Primitives, ::testing::Values(3, 6), [](const auto& info) { return "D" + std::to_string(info.param); });
+INSTANTIATE_TEST_SUITE_P(Dimensions, Primitives, ::testing::Values(3, 6), [](const auto& info) { return std::string("D") + std::to_string(info.param); });
 
 }  // namespace
 }  // namespace cwm::test

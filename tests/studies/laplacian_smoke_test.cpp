@@ -18,7 +18,7 @@ namespace {
 namespace fs = std::filesystem;
 
 int run(const fs::path& dir, int threads) {
-  const std::string cmd = "'" + (fs::path(CWM_BINARY_DIR) / "studies" / "laplacian").string() + "' --quick --out-dir '" +
+  const std::string cmd = std::string("'") + (fs::path(CWM_BINARY_DIR) / "studies" / "laplacian").string() + "' --quick --out-dir '" +
                           dir.string() + "' --threads " + std::to_string(threads) + " >/dev/null 2>&1";
   const int status = std::system(cmd.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -1,8 +1,10 @@
 // The study CSV format: exact round trip of doubles, the provenance header, the reader.
 #include <gtest/gtest.h>
 
+
 #include <bit>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <random>
 #include <regex>
@@ -16,6 +18,7 @@ namespace cwm::study {
 namespace {
 using testing::ScratchDir;
 using testing::slurp;
+using testing::spit;
 
 CsvHeader test_header() {
   CsvHeader h = make_header("convergence", 7, {{"dt", 0.01}, {"scheme", "baoab"}});
@@ -111,6 +114,38 @@ TEST(StudyCsv, WritingTwiceGivesTheSameBytes) {
 TEST(StudyCsv, GitRevisionOfANonRepositoryIsUnknown) {
   ScratchDir dir;
   EXPECT_EQ(git_revision(dir.path()), "unknown");
+}
+
+// The revision is the newest commit that changed code: committing re-run results on top of it
+// leaves it unchanged (so the rerun reproduces the committed headers), and only edits outside
+// results/ and paper/ make the tree dirty.
+TEST(StudyCsv, GitRevisionIsTheNewestCodeCommit) {
+  ScratchDir dir;
+  const std::string git = "git -C '" + dir.path().string() + "' -c user.name=t -c user.email=t@t ";
+  auto sh = [](const std::string& c) { return std::system((c + " >/dev/null 2>&1").c_str()); };
+  auto head = [&] {
+    const std::string out = (dir.path() / "head.txt").string();
+    EXPECT_EQ(std::system((git + "rev-parse HEAD >'" + out + "' 2>/dev/null").c_str()), 0);
+    std::string h = slurp(out);
+    std::filesystem::remove(out);
+    while (!h.empty() && h.back() == '\n') h.pop_back();
+    return h;
+  };
+  ASSERT_EQ(sh(git + "init -q"), 0);
+  spit(dir.path() / "code.cpp", "int main() {}\n");
+  ASSERT_EQ(sh(git + "add code.cpp && " + git + "commit -q -m code"), 0);
+  const std::string code_commit = head();
+  ASSERT_EQ(code_commit.size(), 40u);
+  EXPECT_EQ(git_revision(dir.path()), code_commit);
+  std::filesystem::create_directories(dir.path() / "results" / "s");
+  spit(dir.path() / "results" / "s" / "summary.csv", "key,value\n");
+  ASSERT_EQ(sh(git + "add results && " + git + "commit -q -m results"), 0);
+  EXPECT_NE(head(), code_commit);
+  EXPECT_EQ(git_revision(dir.path()), code_commit);  // results-only commits do not count
+  spit(dir.path() / "results" / "s" / "summary.csv", "key,value\nx,1\n");
+  EXPECT_EQ(git_revision(dir.path()), code_commit);  // nor do uncommitted results
+  spit(dir.path() / "code.cpp", "int main() { return 0; }\n");
+  EXPECT_EQ(git_revision(dir.path()), code_commit + "-dirty");
 }
 
 TEST(StudyCsv, TextWithCommasAndQuotesRoundTrips) {
