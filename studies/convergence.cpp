@@ -22,11 +22,9 @@
 // references, {stated, hamiltonian} x {force x 1, force x 1.5} x {friction gamma, none}, and the
 // system it converges to is the one it is closest to at the finest h.
 //
-// Sweep, pruned one factor at a time around each preset's defaults (schemes/presets.hpp): for
-// every preset, its defaults, each drift variant, and on fields with a curl each rotation
-// variant; for `seed` each of these also with the exact metric factors. The analytic fields run
-// the whole sweep; the world model (fixed chart weights and action) runs every preset's defaults
-// and the drift and rotation sweeps of BAOAB and seed. Squashing bounds are off (min_length = 0):
+// Sweep: every preset x every drift variant x (on fields with a curl) every rotation variant,
+// and for `seed` each of these with the reference and the exact metric factors, on every field
+// including the world model (fixed chart weights and action). Squashing bounds are off (min_length = 0):
 // they are O(h) perturbations by construction and belong to the cfl study.
 #include <algorithm>
 #include <cmath>
@@ -195,7 +193,8 @@ const std::vector<RotationVariant> kRotations = {RotationVariant::BorisReference
                                                  RotationVariant::Cayley, RotationVariant::Exp,
                                                  RotationVariant::Naive};
 
-// One factor at a time around the defaults of each preset in `presets`.
+// Every preset in `presets` x every drift x (on fields with a curl) every rotation, and for
+// `seed` each of these with both metric factors: the whole product, defaults first.
 std::vector<Variant> sweep(const std::vector<std::string>& presets, bool curl) {
   std::vector<Variant> out;
   std::set<std::tuple<std::string, int, int, int>> seen;
@@ -206,28 +205,17 @@ std::vector<Variant> sweep(const std::vector<std::string>& presets, bool curl) {
   };
   for (const std::string& name : presets) {
     const SchemePreset* p = find_preset(name);
-    std::vector<Variant> mine;
-    mine.push_back({name, p->variants});
-    for (DriftVariant d : kDrifts) {
-      Variant x{name, p->variants};
-      x.v.drift = d;
-      mine.push_back(x);
-    }
-    if (curl)
-      for (RotationVariant r : kRotations) {
-        Variant x{name, p->variants};
-        x.v.rotation = r;
-        mine.push_back(x);
-      }
-    if (name == "seed") {
-      const size_t n = mine.size();
-      for (size_t i = 0; i < n; ++i) {
-        Variant x = mine[i];
-        x.v.factors = MetricFactors::Exact;
-        mine.push_back(x);
-      }
-    }
-    for (const Variant& x : mine) add(x);
+    add({name, p->variants});
+    std::vector<MetricFactors> factors = {p->variants.factors};
+    if (name == "seed") factors.push_back(MetricFactors::Exact);
+    const std::vector<RotationVariant> rotations = curl ? kRotations : std::vector<RotationVariant>{p->variants.rotation};
+    for (MetricFactors mf : factors)
+      for (DriftVariant d : kDrifts)
+        for (RotationVariant r : rotations) {
+          Variant x{name, p->variants};
+          x.v.drift = d, x.v.rotation = r, x.v.factors = mf;
+          add(x);
+        }
   }
   return out;
 }
@@ -402,17 +390,8 @@ int main(int argc, char** argv) {
     };
     std::vector<Item> items;
     const std::vector<std::string> all = preset_names();
-    for (size_t f = 0; f < nf; ++f) {
-      const bool curl = fields[f]->has_curl();
-      if (cfg.fields[f].world_model) {
-        for (const Variant& v : sweep(all, false))
-          if (v.is_default) items.push_back({f, v});
-        for (const Variant& v : sweep({"BAOAB", "seed"}, curl))
-          if (!v.is_default) items.push_back({f, v});
-      } else {
-        for (const Variant& v : sweep(all, curl)) items.push_back({f, v});
-      }
-    }
+    for (size_t f = 0; f < nf; ++f)
+      for (const Variant& v : sweep(all, fields[f]->has_curl())) items.push_back({f, v});
     const size_t n_refs = nf * kSystems.size();
     Progress progress("convergence", n_refs + items.size());
 
@@ -503,6 +482,64 @@ int main(int argc, char** argv) {
                 o.error_coarsest, o.error_finest, lim, near, near == o.system});
     }
     ocsv.close();
+
+    // Order classes over the analytic fields: every configuration's least-squares order against
+    // the system it converges to on each field, classified 2 (all within 0.15 of 2), 1 (all within
+    // 0.15 of 1), none (no field converges) or other, against the rule derived from the splitting
+    // theory: second order iff the scheme is symmetric with every letter summing to h (a Strang
+    // composition of exact or second-order sub-flows), the drift is the exact geodesic flow, the
+    // rotation is at least second order (not naive) and the metric factors are exact; no limit iff
+    // the reference's Mobius epsilon acts (reference factors with a drift through the Mobius
+    // addition); else first.
+    auto predicted_class = [](const Variant& v) {
+      const Scheme sc = find_preset(v.preset)->scheme();
+      bool symmetric = true;
+      for (size_t i = 0, n = sc.steps.size(); i < n; ++i)
+        symmetric = symmetric && sc.steps[i].op == sc.steps[n - 1 - i].op && sc.steps[i].fraction == sc.steps[n - 1 - i].fraction;
+      const bool consistent = inconsistent_letters(letter_totals(sc)).empty();
+      // The seed and exp drifts add through the reference's Mobius addition; euclidean adds plainly.
+      const bool eps = v.v.factors == MetricFactors::Reference &&
+                       (v.v.drift == DriftVariant::Seed || v.v.drift == DriftVariant::Exp);
+      if (eps) return std::string("none");
+      const bool exact_factors = v.v.factors == MetricFactors::Exact || v.v.drift == DriftVariant::Geodesic;
+      return symmetric && consistent && exact_factors && v.v.drift == DriftVariant::Geodesic && v.v.rotation != RotationVariant::Naive
+                 ? std::string("2")
+                 : std::string("1");
+    };
+    int n_class2 = 0, n_class1 = 0, n_none = 0, n_other = 0, n_exceptions = 0;
+    {
+      CsvWriter ccsv(out.path("order_classes.csv"), header,
+                     {"config", "preset", "drift", "rotation", "factors", "fields", "order_min", "order_max", "class",
+                      "predicted"});
+      std::vector<std::string> seen_configs;
+      std::map<std::string, Variant> var_of;
+      for (const Item& it : items)
+        if (!cfg.fields[it.field].world_model && !var_of.count(it.var.label()))
+          seen_configs.push_back(it.var.label()), var_of.emplace(it.var.label(), it.var);
+      for (const std::string& c : seen_configs) {
+        double lo = 1e300, hi = -1e300;
+        int nfields = 0, converging = 0;
+        for (const OrderRow& o : orders) {
+          if (o.config != c || o.field == "world_model") continue;
+          const std::string lim = converges_to.at({o.field, o.config});
+          const std::string shown = lim == "none" ? nearest.at({o.field, o.config}) : lim;
+          if (o.system != shown) continue;
+          ++nfields, converging += lim != "none";
+          lo = std::min(lo, o.order_lsq), hi = std::max(hi, o.order_lsq);
+        }
+        std::string cls = "other";
+        if (converging == 0) cls = "none";
+        else if (converging == nfields && lo > 1.85 && hi < 2.15) cls = "2";
+        else if (converging == nfields && lo > 0.85 && hi < 1.15) cls = "1";
+        const Variant& v = var_of.at(c);
+        const std::string pred = predicted_class(v);
+        (cls == "2" ? n_class2 : cls == "1" ? n_class1 : cls == "none" ? n_none : n_other) += 1;
+        n_exceptions += cls != pred;
+        ccsv.row({c, v.preset, to_string(v.v.drift), to_string(v.v.rotation), to_string(v.v.factors), nfields, lo, hi,
+                  cls, pred});
+      }
+      ccsv.close();
+    }
 
     // The paper's table: selected configurations, order against the system each converges to, per field.
     auto order_of = [&](const std::string& field, const std::string& config, const std::string& system) {
@@ -735,6 +772,13 @@ int main(int argc, char** argv) {
       for (size_t s = 0; s < kSystems.size(); ++s) floor_max = std::max(floor_max, refs[f * kSystems.size() + s].floor);
     sum.add("reference_floor", floor_max, "largest |z| difference between cvode-adams and arkode-erk references", 2);
     sum.add("configurations", Index(items.size()), "scheme configurations x fields run");
+    sum.add("class_two_configs", n_class2, "configurations of order 2 (within 0.15) on every analytic field");
+    sum.add("class_one_configs", n_class1, "configurations of order 1 (within 0.15) on every analytic field");
+    sum.add("class_none_configs", n_none, "configurations that converge to no system on any analytic field");
+    sum.add("class_other_configs", n_other, "configurations in none of these classes");
+    sum.add("class_rule_exceptions", n_exceptions,
+            "configurations whose class differs from the rule: order 2 iff symmetric, consistent, geodesic drift, "
+            "rotation not naive, exact factors; no limit iff the reference Mobius epsilon acts");
     sum.write(out, header);
 
     // Figures, drawn from the staged CSVs.
