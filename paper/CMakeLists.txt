@@ -3,7 +3,7 @@
 #   cmake --build <build> --target paper
 #
 # runs cwm_paper_macros (results/*/summary.csv -> paper/generated/macros.tex, results/*/table_*.csv
-# -> paper/generated/table_*.tex, results/README.md.in -> results/README.md), then pdflatex twice in <build>/paper with TEXINPUTS pointing at
+# -> paper/generated/table_*.tex, results/README.md.in -> results/README.md), then pdflatex (from scratch, until the cross references settle) in <build>/paper with TEXINPUTS pointing at
 # paper/ (sections, generated/) and results/ (figures as <study>/<name>.png), and copies the PDF to
 # paper/cwm.pdf. It builds from an empty results/: missing figures and numbers show as notes.
 
@@ -18,8 +18,7 @@ if(CWM_PDFLATEX)
   add_custom_target(paper
     COMMAND cwm_paper_macros --results ${CMAKE_SOURCE_DIR}/results --out ${CMAKE_CURRENT_SOURCE_DIR}/generated
             --readme-template ${CMAKE_SOURCE_DIR}/results/README.md.in --readme ${CMAKE_SOURCE_DIR}/results/README.md
-    # Twice: the second pass resolves the table of contents and cross references.
-    COMMAND ${CWM_PDFLATEX_RUN}
+    # From scratch, as many passes as the cross references need (run_pdflatex.cmake).
     COMMAND ${CWM_PDFLATEX_RUN}
     COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_BINARY_DIR}/cwm.pdf ${CMAKE_CURRENT_SOURCE_DIR}/cwm.pdf
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
