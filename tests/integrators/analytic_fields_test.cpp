@@ -109,9 +109,7 @@ TEST(AnalyticFields, CompileAndAgreeInFloat) {
   EXPECT_LE((cast<double>(vf.phi) - vd.phi).lpNorm<Eigen::Infinity>(), 1e-5);
 }
 
-// Specs work for every scalar type; a Jet field's values equal the double field's to rounding
-// (within 4 ulp: the two instantiations are compiled separately, and the compiler may contract
-// a*b+c into an FMA in one and not the other; an ASan build does).
+// Specs work for every scalar type; a Jet field's values equal the double field's.
 TEST(AnalyticFields, SpecsBuildJetFields) {
   using J = ceres::Jet<double, 3>;
   const Mat<double> z = ball_points(4, 3, 6u);
@@ -123,8 +121,8 @@ TEST(AnalyticFields, SpecsBuildJetFields) {
   fj->curl(cast<J>(z), Fj);
   const FieldValues<double> vd = eval(*make_field<double>(spec, 3), z);
   for (Index b = 0; b < z.rows(); ++b) {
-    EXPECT_DOUBLE_EQ(vj.phi(b, 0).a, vd.phi(b, 0));
-    for (int k = 0; k < 3; ++k) EXPECT_DOUBLE_EQ(vj.force(b, k).a, vd.force(b, k));
+    EXPECT_EQ(vj.phi(b, 0).a, vd.phi(b, 0));
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(vj.force(b, k).a, vd.force(b, k));
   }
   EXPECT_EQ(Fj(0, 1).a, 2.0);
   EXPECT_EQ(fj->name(), "hyperbolic-drive:alpha=0.5+double-well:a=1,b=0.5+multiplane-curl:s=2,planes=1");
