@@ -118,7 +118,10 @@ class Stepper {
           if (hodge) p_minus_ = p;
           if (par_.rotation_on && field.has_curl()) {
             ensure_curl(z, field);
-            rotate(p, z, curl_, tau, par_.beta_curl, par_.rotation, g);
+            if (planes_)
+              rotate_planes(p, z, *planes_, tau, par_.beta_curl, par_.rotation, g);
+            else
+              rotate(p, z, curl_, tau, par_.beta_curl, par_.rotation, g);
           }
           if (hodge) {
             ensure_values(z, field);
@@ -157,9 +160,12 @@ class Stepper {
     values_valid_ = true;
     ++force_evals_;
   }
+  // A curl in plane form (Field::curl_planes()) is constant: nothing to evaluate, and the
+  // rotation works on the planes. It still counts as one evaluation, so costs compare across fields.
   void ensure_curl(const Mat<T>& z, const Field<T>& field) {
     if (curl_valid_) return;
-    field.curl(z, curl_);
+    planes_ = field.curl_planes();
+    if (!planes_) field.curl(z, curl_);
     curl_valid_ = true;
     ++curl_evals_;
   }
@@ -168,6 +174,7 @@ class Stepper {
   StepParams par_;
   FieldValues<T> values_;
   Mat<T> kick_, curl_, p_minus_, xi_;
+  const std::vector<CurlPlane>* planes_ = nullptr;
   bool values_valid_ = false, curl_valid_ = false;
   long force_evals_ = 0, curl_evals_ = 0;
 };

@@ -26,6 +26,7 @@
 #include <array>
 #include <charconv>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -151,15 +152,19 @@ class DoubleWellField final : public AnalyticField<T> {
   double a_, b_;
 };
 
-// One rotation plane of a constant curl: F_ij = strength, F_ji = -strength.
-struct CurlPlane {
-  int i, j;
-  double strength;
-};
+// Whether no axis appears in two planes (then the planes' rotations commute and act
+// independently, and Field::curl_planes() may return them).
+inline bool planes_are_disjoint(const std::vector<CurlPlane>& planes) {
+  std::vector<int> axes;
+  for (const CurlPlane& pl : planes) axes.push_back(pl.i), axes.push_back(pl.j);
+  std::sort(axes.begin(), axes.end());
+  return std::adjacent_find(axes.begin(), axes.end()) == axes.end();
+}
 
 // A constant antisymmetric curl F = sum_planes s (e_i e_j^T - e_j e_i^T), with Phi = 0 and no
 // force. The planes need not be disjoint, but the named fields below use disjoint ones, which
-// is when the rotation exp(h T) is a product of independent plane rotations.
+// is when the rotation exp(h T) is a product of independent plane rotations; then curl_planes()
+// hands them to the rotation sub-step.
 template <class T>
 class ConstantCurlField final : public AnalyticField<T> {
  public:
@@ -172,6 +177,7 @@ class ConstantCurlField final : public AnalyticField<T> {
       F_(pl.i, pl.j) += T(pl.strength);
       F_(pl.j, pl.i) -= T(pl.strength);
     }
+    disjoint_ = planes_are_disjoint(planes_);
   }
   Mat<T> potential(const Mat<T>& z) const override { return Mat<T>::Zero(z.rows(), 1); }
   Mat<T> gradient(const Mat<T>& z) const override { return Mat<T>::Zero(z.rows(), z.cols()); }
@@ -181,6 +187,7 @@ class ConstantCurlField final : public AnalyticField<T> {
     F.resize(z.rows(), d * d);
     for (Index b = 0; b < z.rows(); ++b) F.row(b) = Eigen::Map<const RowVec<T>>(F_.data(), d * d);
   }
+  const std::vector<CurlPlane>* curl_planes() const override { return disjoint_ ? &planes_ : nullptr; }
   std::string name() const override { return name_; }
   const std::vector<CurlPlane>& planes() const { return planes_; }
   // The constant D x D curl matrix.
@@ -190,6 +197,7 @@ class ConstantCurlField final : public AnalyticField<T> {
   std::vector<CurlPlane> planes_;
   std::string name_;
   Mat<T> F_;
+  bool disjoint_ = false;
 };
 
 // rank2-curl: F = s (e_i e_j^T - e_j e_i^T).
@@ -228,6 +236,19 @@ class SumField final : public Field<T> {
       if (t->dim() != terms_.front()->dim())
         throw InputError("sum of fields: '" + t->name() + "' has dimension " + std::to_string(t->dim()) +
                          ", '" + terms_.front()->name() + "' has " + std::to_string(terms_.front()->dim()));
+    // The sum's curl is in plane form when every curl term's is and the union stays disjoint.
+    std::vector<CurlPlane> all;
+    bool planar = true;
+    for (const auto& t : terms_) {
+      if (!t->has_curl()) continue;
+      const std::vector<CurlPlane>* pl = t->curl_planes();
+      if (!pl) {
+        planar = false;
+        break;
+      }
+      all.insert(all.end(), pl->begin(), pl->end());
+    }
+    if (planar && !all.empty() && planes_are_disjoint(all)) planes_ = std::move(all);
   }
   int dim() const override { return terms_.front()->dim(); }
   void evaluate(const Mat<T>& z, FieldValues<T>& out) const override {
@@ -254,6 +275,7 @@ class SumField final : public Field<T> {
       F += part;
     }
   }
+  const std::vector<CurlPlane>* curl_planes() const override { return planes_ ? &*planes_ : nullptr; }
   std::string name() const override {
     std::string n;
     for (const auto& t : terms_) {
@@ -266,6 +288,7 @@ class SumField final : public Field<T> {
 
  private:
   std::vector<std::unique_ptr<Field<T>>> terms_;
+  std::optional<std::vector<CurlPlane>> planes_;
 };
 
 }  // namespace cwm::fields

@@ -5,6 +5,8 @@
 // conservative analytic field force = grad Phi exactly; for the learned world model `force` is the
 // potential net's force head, which is *not* the gradient of its `phi` (REFERENCE.md 7.6).
 #pragma once
+#include <vector>
+
 #include "core/types.hpp"
 
 namespace cwm {
@@ -15,6 +17,12 @@ struct FieldValues {
   Mat<T> force;    // [B, D]
   Mat<T> control;  // [B, D]; zero for fields without a control part
   Mat<T> phi;      // [B, 1]  the potential whose energy the integrators monitor
+};
+
+// One coordinate-plane rotation of a constant curl: F_ij = strength, F_ji = -strength.
+struct CurlPlane {
+  int i, j;
+  double strength;
 };
 
 // A force field on the ball (or on R^D, for the flat metric). One level of virtual dispatch:
@@ -32,6 +40,11 @@ class Field {
   // The antisymmetric curl F(z) [B, D*D] (row b holds a row-major D x D matrix), *before* the
   // coupling beta_curl of the rotation sub-step.
   virtual void curl(const Mat<T>& z, Mat<T>& F) const = 0;
+  // A curl that is constant and a sum of rotations in coordinate planes with pairwise disjoint
+  // axes may say so: the rotation sub-step then acts plane by plane, O(planes) work per particle
+  // instead of a D x D matrix (a Cayley solve is O(D^3)). The planes must sum to curl(). nullptr
+  // (the default): only curl() is known.
+  virtual const std::vector<CurlPlane>* curl_planes() const { return nullptr; }
   virtual std::string name() const = 0;
 };
 

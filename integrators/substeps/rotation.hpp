@@ -18,6 +18,7 @@
 #include <type_traits>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "integrators/fields/field.hpp"
 #include "integrators/substeps/metric.hpp"
 
 namespace cwm {
@@ -92,6 +93,72 @@ void rotate(Mat<T>& p, const Mat<T>& z, const Mat<T>& F, double tau, double beta
       case RotationVariant::Naive:
         detail::matvec<T>(Fb, pb, q);
         pb += (T(2) * c) * q.transpose();
+        break;
+    }
+  }
+}
+
+// The same maps for a curl given as coordinate planes on disjoint axes (Field::curl_planes()).
+// Plane (i, j, S) is the 2 x 2 block t J of T, with t = c S and J = [[0, 1], [-1, 0]] on the
+// axes (i, j), so only those two coordinates move and everything is closed form:
+//   T p         = t (p_j, -p_i)          sum T_ij^2 = 2 c^2 sum S^2
+//   cayley      (I - tJ)^-1 = (I + tJ) / (1 + t^2), because J^2 = -I
+//   exp         exp(2tJ) = cos(2t) I + sin(2t) J
+// O(planes) per particle where the matrix form needs O(D^2) (Boris) or O(D^3) (Cayley, exp);
+// the results agree with rotate() to rounding (tests/integrators/rotation_planes_test.cpp).
+template <class T>
+void rotate_planes(Mat<T>& p, const Mat<T>& z, const std::vector<CurlPlane>& planes, double tau, double beta,
+                   RotationVariant variant, Geometry g) {
+  const Index B = p.rows(), D = p.cols();
+  for (const CurlPlane& pl : planes)
+    if (pl.i < 0 || pl.j < 0 || pl.i >= D || pl.j >= D)
+      throw std::invalid_argument("rotate_planes: plane (" + std::to_string(pl.i) + "," + std::to_string(pl.j) +
+                                  ") is outside dimension " + std::to_string(D));
+  if constexpr (!std::is_floating_point_v<T>)
+    if (variant == RotationVariant::Exp) throw std::invalid_argument("rotation 'exp' is available for float and double only");
+  const T coupling = T(tau / 2.0 * beta);
+  T strength_sq(0);  // sum_ij F_ij^2 = 2 sum S^2
+  for (const CurlPlane& pl : planes) strength_sq += T(2.0 * pl.strength * pl.strength);
+  for (Index b = 0; b < B; ++b) {
+    auto pb = p.row(b);
+    const T c = coupling * inverse_metric_at(T(z.row(b).squaredNorm()), g);
+    switch (variant) {
+      case RotationVariant::BorisReference:
+      case RotationVariant::Boris: {
+        const T t2 = c * c * strength_sq;
+        const T s = variant == RotationVariant::BorisReference ? T(2) / (T(1) + t2) : T(2) / (T(1) + T(0.5) * t2);
+        for (const CurlPlane& pl : planes) {
+          const T S(pl.strength), pi = pb(pl.i), pj = pb(pl.j);
+          const T qi = pi + c * (S * pj), qj = pj - c * (S * pi);  // p' = p + T p
+          pb(pl.i) = pi + (s * c) * (S * qj);                       // p+ = p + s T p'
+          pb(pl.j) = pj - (s * c) * (S * qi);
+        }
+        break;
+      }
+      case RotationVariant::Cayley:
+        for (const CurlPlane& pl : planes) {
+          const T t = c * T(pl.strength), pi = pb(pl.i), pj = pb(pl.j);
+          const T inv = T(1) / (T(1) + t * t);
+          pb(pl.i) = T(2) * ((pi + t * pj) * inv) - pi;  // 2 (I - T)^-1 p - p, as rotate()
+          pb(pl.j) = T(2) * ((pj - t * pi) * inv) - pj;
+        }
+        break;
+      case RotationVariant::Exp:
+        if constexpr (std::is_floating_point_v<T>) {
+          for (const CurlPlane& pl : planes) {
+            const T t2x = T(2) * (c * T(pl.strength)), co = std::cos(t2x), si = std::sin(t2x);
+            const T pi = pb(pl.i), pj = pb(pl.j);
+            pb(pl.i) = co * pi + si * pj;
+            pb(pl.j) = co * pj - si * pi;
+          }
+        }
+        break;
+      case RotationVariant::Naive:
+        for (const CurlPlane& pl : planes) {
+          const T S(pl.strength), pi = pb(pl.i), pj = pb(pl.j);
+          pb(pl.i) = pi + (T(2) * c) * (S * pj);
+          pb(pl.j) = pj - (T(2) * c) * (S * pi);
+        }
         break;
     }
   }

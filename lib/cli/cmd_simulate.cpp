@@ -15,7 +15,7 @@ namespace cwm::cli {
 namespace {
 
 struct SimulateOptions {
-  std::string scheme, rotation, drift, kick, metric = "poincare", factors, field, weights, init, out;
+  std::string scheme, rotation, drift, kick, metric = "poincare", factors, field, weights, init, out, noise = "philox";
   int dim = 0;
   double dt = 0, gamma = 1.0, temperature = 0.1, beta_curl = 1.0, min_length = 0.0;
   long steps = 0, particles = 0, burn_in = 0;
@@ -98,12 +98,14 @@ int run_simulate(const SimulateOptions& o) {
   const CflBounds cfl = cfl_bounds(o.min_length, o.dt, o.gamma, o.temperature, D);
   par.F_max = cfl.F_max, par.V_alg = cfl.V_alg, par.cf_max = cfl.cf_max;
 
-  // Draw 0 of the seed's Philox stream is the initial momenta; the thermostat uses draws 1, 2, ...
-  PhiloxNoise<double> noise(o.seed, 1);
+  // Draw 0 of the seed's stream is the initial momenta; the thermostat uses draws 1, 2, ...
+  const NoiseStream stream = parse_noise_stream(o.noise);
+  const std::unique_ptr<NoiseSource<double>> noise_source = make_noise<double>(stream, o.seed, 1);
+  NoiseSource<double>& noise = *noise_source;
   if (o.init.empty()) {
     z = Mat<double>::Zero(o.particles, D);
     p.resize(o.particles, D);
-    PhiloxNoise<double>(o.seed, 0).normal(p);
+    make_noise<double>(stream, o.seed, 0)->normal(p);
     // The thermal law of p at z is N(0, T lambda(z)^2 I) (the O step's stationary law).
     const Vec<double> lambda = conformal_factor(z, par.geometry());
     for (Index b = 0; b < p.rows(); ++b) p.row(b) *= std::sqrt(o.temperature) * lambda(b);
@@ -153,7 +155,8 @@ int run_simulate(const SimulateOptions& o) {
   md["beta_curl"] = std::to_string(o.beta_curl);
   md["min_length"] = std::to_string(o.min_length);
   md["seed"] = std::to_string(o.seed);
-  md["init"] = o.init.empty() ? "origin, thermal momenta (philox draw 0)" : o.init;
+  md["noise"] = o.noise;
+  md["init"] = o.init.empty() ? "origin, thermal momenta (" + o.noise + " draw 0)" : o.init;
   md["force_evaluations"] = std::to_string(stepper.force_evaluations());
   md["curl_evaluations"] = std::to_string(stepper.curl_evaluations());
   io::write_atomic(o.out, out);
@@ -181,6 +184,7 @@ std::function<int()> add_simulate(CLI::App& app) {
   s->add_option("--min-length", o->min_length, "CFL length l_min; > 0 enables the squashings (default 0)");
   s->add_option("--burn-in", o->burn_in, "steps left out of the moments (default 0)");
   s->add_option("--seed", o->seed, "seed of the Philox draws (default 0)");
+  s->add_option("--noise", o->noise, "normal stream: philox or philox-ziggurat (default philox)");
   s->add_option("--init", o->init, "initial state: safetensors with z, p [B, D] (default: origin, thermal momenta)");
   s->add_option("--out", o->out, "output safetensors: z, p [B, D], mean_z2, mean_p2 [D]")->required();
   return [o] { return run_simulate(*o); };

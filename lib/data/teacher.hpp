@@ -48,6 +48,7 @@ class TeacherField final : public Field<T> {
   }
   bool has_curl() const override { return base_.has_curl(); }
   void curl(const Mat<T>& z, Mat<T>& F) const override { base_.curl(z, F); }
+  const std::vector<CurlPlane>* curl_planes() const override { return base_.curl_planes(); }
   std::string name() const override { return base_.name() + "+linear-control:gain=" + fields::format_param(gain_); }
 
  private:

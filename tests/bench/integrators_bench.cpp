@@ -1,11 +1,13 @@
 // Stepping throughput of the splitting schemes, in particle-steps per second (items_per_second):
 //   analytic/<scheme>           D = 16, double, one thread, hyperbolic-drive + rank2-curl, B = 256,
 //                               T_c = 0.1 (Philox thermostat draws), each preset with its defaults
+//   analytic-ziggurat/<scheme>  the same with the philox-ziggurat normal stream (noise.hpp)
 //   analytic-cold/<scheme>      the same at T_c = 0 (no draws): the cost of the sub-steps alone
 //   analytic-rotation/<variant> BAOAB with each rotation variant
 //   analytic-drift/<variant>    BAOAB with each drift variant
 //   analytic-batch/<B>          BAOAB at B = 64 ... 16384 (the [B, D^2] curl leaves the caches)
 //   world-model/<scheme>        the learned field of golden/default (D = 16, d_model = 32), B = 64
+//   noise/<stream>              [256, 16] standard normals per call, items = normals
 // Run: build-*/tests/integrators_bench [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 
@@ -40,15 +42,15 @@ void start_state(Index B, int D, Mat<double>& z, Mat<double>& p) {
 }
 
 void run_steps(benchmark::State& state, const Field<double>& field, const Scheme& scheme, const StepParams& par,
-               Index B) {
+               Index B, NoiseStream stream = NoiseStream::Philox) {
   Mat<double> z0, p0;
   start_state(B, field.dim(), z0, p0);
   Mat<double> z = z0, p = p0;
   Stepper<double> stepper(scheme, par);
-  PhiloxNoise<double> noise(1);
+  const std::unique_ptr<NoiseSource<double>> noise = make_noise<double>(stream, 1);
   long steps = 0;
   for (auto _ : state) {
-    stepper.advance(z, p, field, noise);
+    stepper.advance(z, p, field, *noise);
     benchmark::DoNotOptimize(p.data());
     // Restart now and then so the particles stay in the region the benchmark is about.
     if (++steps % 2000 == 0) {
@@ -80,6 +82,13 @@ void register_all() {
   }
   for (const SchemePreset& preset : scheme_presets()) {
     const Scheme s = preset.scheme();
+    benchmark::RegisterBenchmark(("analytic-ziggurat/" + preset.name).c_str(),
+                                 [s, v = preset.variants, B](benchmark::State& st) {
+                                   run_steps(st, *analytic, s, analytic_params(v, 0.1), B, NoiseStream::PhiloxZiggurat);
+                                 });
+  }
+  for (const SchemePreset& preset : scheme_presets()) {
+    const Scheme s = preset.scheme();
     benchmark::RegisterBenchmark(("analytic-cold/" + preset.name).c_str(),
                                  [s, v = preset.variants, B](benchmark::State& st) {
                                    run_steps(st, *analytic, s, analytic_params(v, 0.0), B);
@@ -104,6 +113,17 @@ void register_all() {
       run_steps(st, *analytic, baoab, analytic_params(v, 0.1), B);
     });
   }
+
+  for (const auto& [name, doc] : noise_stream_docs())
+    benchmark::RegisterBenchmark(("noise/" + name).c_str(), [stream = parse_noise_stream(name)](benchmark::State& st) {
+      const std::unique_ptr<NoiseSource<double>> noise = make_noise<double>(stream, 1);
+      Mat<double> xi(256, kDim);
+      for (auto _ : st) {
+        noise->normal(xi);
+        benchmark::DoNotOptimize(xi.data());
+      }
+      st.SetItemsProcessed(st.iterations() * xi.size());
+    });
 
   // The learned field of the golden `default` case at uniform chart weights and a fixed action.
   static const WorldModel<double> model = load_world_model(golden_dir() + "/default.weights.safetensors");

@@ -199,8 +199,9 @@ TEST(HodgeFit, NonPolynomialFieldsConvergeWithDegree) {
 TEST(HodgeFit, LinearSolverChoiceAndErrors) {
   EXPECT_EQ(choose_linear_solver(100, 100), ceres::DENSE_QR);
   EXPECT_EQ(choose_linear_solver(969, 969), ceres::DENSE_NORMAL_CHOLESKY);  // potential only: dense rows
-  if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE))
+  if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)) {
     EXPECT_EQ(choose_linear_solver(2057, 272), ceres::SPARSE_NORMAL_CHOLESKY);  // D = 16, degrees 1/1
+  }
   const auto f = fields::make_field<double>("harmonic", 3);
   HodgeFitOptions o;
   o.samples = 0;

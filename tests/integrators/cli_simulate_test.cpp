@@ -76,6 +76,7 @@ TEST_F(Cli, BadArgumentsGiveOneLineErrors) {
   expect_one_line_error(cwm(base + " --scheme BAOAB --dt 0.1 --rotation borris"), "unknown rotation variant 'borris'");
   expect_one_line_error(cwm(base + " --scheme BAOAB --dt 0.1 --burn-in 5"), "--burn-in must be in [0, steps)");
   expect_one_line_error(cwm(base + " --scheme BAOB --dt 0.1"), "nor is it a preset");
+  expect_one_line_error(cwm(base + " --scheme BAOAB --dt 0.1 --noise mt19937"), "unknown noise stream 'mt19937'");
   write_state("outside.st", Mat<double>::Constant(2, 3, 0.7), Mat<double>::Zero(2, 3));
   expect_one_line_error(cwm("simulate --scheme BAOAB --field harmonic --dt 0.1 --steps 5 --init " + path("outside.st") +
                             " --out " + path("o.st")),
@@ -114,6 +115,23 @@ TEST_F(Cli, SimulateSamplesTheFlatHarmonicOscillator) {
   ASSERT_EQ(cwm("simulate --scheme BAOAB --metric flat --field harmonic:omega=2 --dim 3 --temperature 0.5 --gamma 1 "
                 "--dt 0.2 --steps 3000 --burn-in 300 --particles 300 --seed 4 --out " + path("h2.st")).status, 0);
   EXPECT_EQ(tensor(io::read(path("h2.st")), "z"), tensor(f, "z"));
+}
+
+TEST_F(Cli, SimulateSamplesWithTheZigguratStream) {
+  // The same oscillator with --noise philox-ziggurat: other draws, the same law.
+  const std::string args = "simulate --scheme BAOAB --metric flat --field harmonic:omega=2 --dim 3 --temperature 0.5 "
+                           "--gamma 1 --dt 0.2 --steps 3000 --burn-in 300 --particles 300 --seed 4 --out ";
+  ASSERT_EQ(cwm(args + path("zig.st") + " --noise philox-ziggurat").status, 0);
+  ASSERT_EQ(cwm(args + path("box.st")).status, 0);
+  const io::File f = io::read(path("zig.st")), box = io::read(path("box.st"));
+  EXPECT_EQ(f.metadata.at("noise"), "philox-ziggurat");
+  EXPECT_EQ(box.metadata.at("noise"), "philox");
+  EXPECT_NE(tensor(f, "z"), tensor(box, "z"));
+  const Mat<double> z2 = tensor(f, "mean_z2"), p2 = tensor(f, "mean_p2");
+  for (int d = 0; d < 3; ++d) {
+    EXPECT_NEAR(z2(0, d), 0.125, 0.125 * 0.05) << d;
+    EXPECT_NEAR(p2(0, d), 0.5 * (1 - 0.04), 0.48 * 0.05) << d;
+  }
 }
 
 TEST_F(Cli, SimulateFromInitIsTheLibraryStepper) {
