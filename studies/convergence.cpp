@@ -160,6 +160,7 @@ class ScaledField final : public Field<double> {
   }
   bool has_curl() const override { return f_.has_curl(); }
   void curl(const Mat<double>& z, Mat<double>& F) const override { f_.curl(z, F); }
+  const std::vector<CurlPlane>* curl_planes() const override { return f_.curl_planes(); }
   std::string name() const override { return f_.name() + "*" + format_double(s_); }
 
  private:
