@@ -15,25 +15,39 @@
 # softmax(-d / 0.25).
 #
 # Usage: scripts/train-default-model.sh            (build dir: $CWM_BUILD_DIR or build)
+#        scripts/train-default-model.sh --data-only OUT
+#          regenerates only the training data, with the cwm at $CWM_EXE (default
+#          $BUILD/lib/cwm, not rebuilt); tests/train/shipped_model_data_test.cpp checks that its
+#          fingerprint is the one recorded in the shipped weights.
 # Outputs: results/model/default.weights.safetensors, results/model/default.train.csv; the data
 # and the checkpoint stay in $BUILD/default-model/. About 10 minutes on one core.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${CWM_BUILD_DIR:-build}
+CONFIG=results/model/default.config.json
+TEACHER="hyperbolic-drive:alpha=0.5+harmonic:omega=2+multiplane-curl:s=2"
+
+make_data() {
+  "$CWM" make-data --teacher "$TEACHER" --config "$CONFIG" \
+    --sequences 4096 --length 9 --seed 20260517 \
+    --jump-probability 0.01 --center-radius 0.5 --start-spread 0.1 --velocity-scale 1 --control-gain 2 \
+    --action-correlation 0.8 --router-temperature 0.25 \
+    --out "$1"
+}
+
+if [[ "${1:-}" == "--data-only" ]]; then
+  [[ $# -eq 2 ]] || { echo "usage: $0 --data-only OUT" >&2; exit 2; }
+  CWM=${CWM_EXE:-$BUILD/lib/cwm}
+  make_data "$2"
+  exit 0
+fi
+
 cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$BUILD" --target cwm
 CWM="$BUILD/lib/cwm"
 WORK="$BUILD/default-model"
 mkdir -p "$WORK"
-
-CONFIG=results/model/default.config.json
-TEACHER="hyperbolic-drive:alpha=0.5+harmonic:omega=2+multiplane-curl:s=2"
-
-"$CWM" make-data --teacher "$TEACHER" --config "$CONFIG" \
-  --sequences 4096 --length 9 --seed 20260517 \
-  --jump-probability 0.01 --center-radius 0.5 --start-spread 0.1 --velocity-scale 1 --control-gain 2 \
-  --action-correlation 0.8 --router-temperature 0.25 \
-  --out "$WORK/data.safetensors"
+make_data "$WORK/data.safetensors"
 
 "$CWM" train --data "$WORK/data.safetensors" --config "$CONFIG" --mode rollout \
   --epochs 80 --batch 64 --lr 0.003 --clip 1 --seed 20261212 \

@@ -239,13 +239,12 @@ CellResult summarise(const std::vector<TrajectoryStats>& st) {
 
 int main(int argc, char** argv) {
   Config cfg;
-  cfg.weights = (source_dir() / "results" / "model" / "default.weights.safetensors").string();
   const StudyOptions opt = parse_cli(
       argc, argv, "cfl",
       "Fraction of the default world model's trajectories that blow up, leave the ball or hit the projection clamp "
       "over a grid of step, min_length and start radius, with and without each CFL squashing bound",
       [&](CLI::App& app) {
-        app.add_option("--weights", cfg.weights, "world-model weights (safetensors with config)")->capture_default_str();
+        add_weights_option(app, cfg.weights);
         app.add_option("--batch", cfg.batch, "trajectories per grid cell")->capture_default_str()->check(CLI::PositiveNumber);
         app.add_option("--steps", cfg.steps, "steps per trajectory")->capture_default_str()->check(CLI::PositiveNumber);
       });

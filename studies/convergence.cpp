@@ -332,14 +332,13 @@ void add_slopes(Figure& f, double h0, double e0) {
 
 int main(int argc, char** argv) {
   Config cfg;
-  cfg.weights = (source_dir() / "results" / "model" / "default.weights.safetensors").string();
   const StudyOptions opt = parse_cli(
       argc, argv, "convergence",
       "Strong error at a fixed time against SUNDIALS reference solutions (T_c = 0) for h = 2^-k: every "
       "preset, drift, rotation, continuous model (stated, hamiltonian) and field (analytic and the world "
       "model); observed orders and the system each scheme converges to",
       [&](CLI::App& app) {
-        app.add_option("--weights", cfg.weights, "world-model weights (safetensors with config)")->capture_default_str();
+        add_weights_option(app, cfg.weights);
         app.add_option("--k-max", cfg.k_max, "finest step 2^-k on the analytic fields")->capture_default_str()->check(CLI::Range(3, 16));
         app.add_option("--wm-k-max", cfg.wm_k_max, "finest step 2^-k on the world model")->capture_default_str()->check(CLI::Range(3, 16));
         app.add_option("--gamma", cfg.gamma, "friction")->capture_default_str()->check(CLI::NonNegativeNumber);

@@ -168,6 +168,18 @@ double lsq_slope(const std::vector<std::pair<double, double>>& pts) {
   return (n * sxy - sx * sy) / (n * sxx - sx * sx);
 }
 
+// The variant's stepper without friction and noise (gamma = 0, T_c = 0): both parts measure how
+// well a scheme keeps the energy that this flow conserves.
+Stepper<double> frictionless_stepper(const Variant& var, double h, double beta) {
+  StepParams par;
+  par.h = h;
+  par.gamma = 0.0;
+  par.T_c = 0.0;
+  par.beta_curl = beta;
+  apply_variants(par, var.v);
+  return Stepper<double>(find_preset(var.preset)->scheme(), par);
+}
+
 // ---- part 1: analytic fields ----
 
 struct Trace {
@@ -178,13 +190,7 @@ struct Trace {
 
 Trace run_analytic(const Variant& var, const Field<double>& field, const Start& s, double h, long n, double beta,
                    int per_decade, double fit_decades) {
-  StepParams par;
-  par.h = h;
-  par.gamma = 0.0;
-  par.T_c = 0.0;
-  par.beta_curl = beta;
-  apply_variants(par, var.v);
-  Stepper<double> stepper(find_preset(var.preset)->scheme(), par);
+  Stepper<double> stepper = frictionless_stepper(var, h, beta);
   ZeroNoise<double> noise;
   Mat<double> z = s.z0, p = s.p0;
   const Index B = z.rows();
@@ -248,13 +254,7 @@ struct WmTrace {
 
 WmTrace run_world_model(const Variant& var, const Field<double>& field, const Start& s, double h, long n, double beta,
                         int per_decade, long dense) {
-  StepParams par;
-  par.h = h;
-  par.gamma = 0.0;
-  par.T_c = 0.0;
-  par.beta_curl = beta;
-  apply_variants(par, var.v);
-  Stepper<double> stepper(find_preset(var.preset)->scheme(), par);
+  Stepper<double> stepper = frictionless_stepper(var, h, beta);
   ZeroNoise<double> noise;
   Mat<double> z = s.z0, p = s.p0;
   const Index B = z.rows();
@@ -326,14 +326,13 @@ Figure energy_figure(const std::string& title) {
 
 int main(int argc, char** argv) {
   Config cfg;
-  cfg.weights = (source_dir() / "results" / "model" / "default.weights.safetensors").string();
   const StudyOptions opt = parse_cli(
       argc, argv, "energy_drift",
       "Long-time energy error |H(t) - H(0)| at gamma = 0, T_c = 0 for every scheme on analytic fields, and "
       "on the world model the monitored energy Phi_eff + 1/2 lambda^-2 |p|^2 beside the mismatch between "
       "the force head and grad Phi_eff",
       [&](CLI::App& app) {
-        app.add_option("--weights", cfg.weights, "world-model weights (safetensors with config)")->capture_default_str();
+        add_weights_option(app, cfg.weights);
         app.add_option("--steps", cfg.steps, "steps per analytic run")->capture_default_str()->check(CLI::PositiveNumber);
         app.add_option("--wm-steps", cfg.wm_steps, "steps per world-model run")->capture_default_str()->check(CLI::PositiveNumber);
         app.add_option("--h", cfg.h, "step size of the main sweep")->capture_default_str()->check(CLI::PositiveNumber);

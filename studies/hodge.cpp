@@ -133,13 +133,12 @@ RolloutRecords run_rollout(const WorldModel<double>& m, const WorldModel<float>&
 
 int main(int argc, char** argv) {
   Config cfg;
-  cfg.weights = (source_dir() / "results" / "model" / "default.weights.safetensors").string();
   const StudyOptions opt = parse_cli(
       argc, argv, "hodge",
       "The reference Hodge diagnostic's harmonic ratio on the default world model (identically zero up to "
       "rounding) beside what a real Helmholtz-Hodge decomposition needs",
       [&](CLI::App& app) {
-        app.add_option("--weights", cfg.weights, "world-model weights (safetensors with config)")->capture_default_str();
+        add_weights_option(app, cfg.weights);
         app.add_option("--rollouts", cfg.rollouts, "independent rollout batches")->capture_default_str()->check(CLI::PositiveNumber);
         app.add_option("--batch", cfg.batch, "samples per rollout")->capture_default_str()->check(CLI::PositiveNumber);
         app.add_option("--horizon", cfg.horizon, "horizon H")->capture_default_str()->check(CLI::PositiveNumber);

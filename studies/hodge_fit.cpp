@@ -185,12 +185,6 @@ double log_slope(const std::vector<double>& x, const std::vector<double>& y) {
   return (n * sxy - sx * sy) / (n * sxx - sx * sx);
 }
 
-std::string default_weights() {
-  const fs::path shipped = source_dir() / "results/model/default.weights.safetensors";
-  if (fs::exists(shipped)) return shipped.string();
-  return (source_dir() / "../shared/golden/default.weights.safetensors").lexically_normal().string();
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -202,14 +196,13 @@ int main(int argc, char** argv) {
       "Helmholtz-Hodge least-squares fits of analytic and learned force fields, the conservativity defect of "
       "the potential net, and parameter identification from trajectories.",
       [&](CLI::App& app) {
-        app.add_option("--weights", weights, "model weights (default: results/model/default.weights.safetensors)");
+        add_weights_option(app, weights);
         app.add_option("--samples", samples, "fit points per analytic fit")->check(CLI::Range(50, 1000000));
         app.add_option("--model-samples", model_samples, "fit points per model fit")->check(CLI::Range(50, 1000000));
         app.add_option("--max-degree", max_degree, "largest analytic degree")->check(CLI::Range(1, 12));
         app.add_option("--replicas", replicas, "noise draws per identification noise level")->check(CLI::Range(1, 1000));
       });
   return guarded(opt.study, [&] {
-    if (weights.empty()) weights = default_weights();
     if (opt.quick) samples = std::min<Index>(samples, 400), model_samples = std::min<Index>(model_samples, 300),
                    max_degree = std::min(max_degree, 3), replicas = std::min(replicas, 2);
     register_test_fields<double>();

@@ -48,7 +48,9 @@ class TeacherField final : public Field<T> {
   }
   bool has_curl() const override { return base_.has_curl(); }
   void curl(const Mat<T>& z, Mat<T>& F) const override { base_.curl(z, F); }
-  const std::vector<CurlPlane>* curl_planes() const override { return base_.curl_planes(); }
+  // curl_planes() is deliberately not forwarded: the teacher rotates through the matrix path, the
+  // code that generated the shipped model's training data, so scripts/train-default-model.sh
+  // keeps reproducing it bit for bit (the plane path agrees only to rounding).
   std::string name() const override { return base_.name() + "+linear-control:gain=" + fields::format_param(gain_); }
 
  private:

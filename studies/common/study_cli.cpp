@@ -12,6 +12,13 @@
 
 namespace cwm::study {
 
+std::filesystem::path shipped_weights() { return source_dir() / "results" / "model" / "default.weights.safetensors"; }
+
+void add_weights_option(CLI::App& app, std::string& weights) {
+  if (weights.empty()) weights = shipped_weights().string();
+  app.add_option("--weights", weights, "world-model weights (safetensors with config)")->capture_default_str();
+}
+
 ParseResult try_parse_cli(const std::vector<std::string>& args, const std::string& study,
                           const std::string& description, const AddOptions& add_options,
                           std::uint64_t default_seed) {

@@ -39,6 +39,13 @@ ParseResult try_parse_cli(const std::vector<std::string>& args, const std::strin
 StudyOptions parse_cli(int argc, char** argv, const std::string& study, const std::string& description,
                        const AddOptions& add_options = {}, std::uint64_t default_seed = 7);
 
+// The shipped default model, <source>/results/model/default.weights.safetensors, which every
+// study of the world model reads unless --weights names another.
+std::filesystem::path shipped_weights();
+
+// Adds --weights FILE, storing into `weights` (set to shipped_weights() if empty).
+void add_weights_option(CLI::App& app, std::string& weights);
+
 // The CSV header for this run: study, revision, version, seed, `config` (the study's own
 // parameters), and a `# quick:` line when --quick is set, so quick results are recognisable.
 // --threads is deliberately absent: it must not change a byte of the output.
