@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "integrators/noise.hpp"
 #include "integrators/schemes/presets.hpp"
 #include "integrators/substeps/variant_names.hpp"
 
@@ -58,6 +59,9 @@ void print_all(std::ostream& os) {
      << "p <- c1 p + c2 c xi, c1 = exp(-gamma tau), c2 = sqrt((1 - c1^2) T), c = lambda (capped by cf_max)\n";
   print_docs(os, "metric", metric_docs());
   print_docs(os, "metric factors", metric_factor_docs());
+  os << "\nNormal streams of the thermostat (simulate --noise; counter-based: a row's draws depend on\n"
+        "the seed, the draw and the row only):\n";
+  print_docs(os, "noise", noise_stream_docs());
 }
 
 std::function<int()> add_schemes(CLI::App& app) {

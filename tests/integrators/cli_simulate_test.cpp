@@ -217,6 +217,7 @@ TEST_F(Cli, SchemesListsPresetsWithTheirLetterTotals) {
   EXPECT_THAT(r.output, HasSubstr("B 1.5 (!), R 1, A 1, O 1"));
   EXPECT_THAT(r.output, HasSubstr("BAOAB-strang"));
   EXPECT_THAT(r.output, HasSubstr("geodesic"));
+  EXPECT_THAT(r.output, HasSubstr("philox-ziggurat"));
   const CwmRun c = cwm("schemes VV 'A1/3 B/2 A1/3 B/2 A1/3'");
   ASSERT_EQ(c.status, 0);
   EXPECT_THAT(c.output, HasSubstr("VV = B/2 R/2 A R/2 B/2   B 1, R 1, A 1"));
