@@ -19,11 +19,7 @@ if(CWM_X86_64_V3 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   add_compile_options(-march=x86-64-v3)
 endif()
 if(CWM_SANITIZE)
-  # -ffp-contract=off: the sanitizer build's different inlining would otherwise fuse a*b+c into
-  # FMAs in other places than the release build does, and the tests that compare two code paths
-  # bit for bit (Jet against double) would see roundings instead of memory errors.
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
-                      -ffp-contract=off)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
