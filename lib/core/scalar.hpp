@@ -18,9 +18,17 @@ template <class T>
 T atanh_(const T& x) {
   if constexpr (std::is_arithmetic_v<T>) {
     return std::atanh(x);
+  } else if constexpr (requires { x.a; x.v; }) {
+    // ceres::Jet has no atanh. Its value is std::atanh of the value, so a Jet evaluation agrees
+    // with the double one bit for bit (the identity 1/2 (log1p(x) - log1p(-x)) differs from
+    // std::atanh in the last bit for about a quarter of arguments); d atanh(x) = dx / (1 - x^2).
+    T r;
+    r.a = atanh_(x.a);
+    r.v = x.v / (decltype(x.a)(1) - x.a * x.a);
+    return r;
   } else {
     using std::log1p;
-    return T(0.5) * (log1p(x) - log1p(-x));  // ceres::Jet has no atanh
+    return T(0.5) * (log1p(x) - log1p(-x));
   }
 }
 

@@ -62,5 +62,23 @@ TEST(ScalarTypes, JetGeometryAndStepCarryDerivatives) {
   }
 }
 
+// A Jet's atanh has std::atanh's value bit for bit (the double path's function), and the
+// derivative 1 / (1 - x^2), on arguments spread over (-1, 1).
+TEST(ScalarTypes, JetAtanhHasTheDoubleValueAndExactDerivative) {
+  int checked = 0;
+  for (int i = -999; i <= 999; i += 7) {
+    const double x = i / 1000.0 + 1.0 / 3000.0;
+    Jet j(x);
+    j.v << 1.0, 0.0, -2.5;
+    const Jet r = atanh_(j);
+    EXPECT_EQ(r.a, std::atanh(x)) << x;
+    EXPECT_NEAR(r.v(0), 1.0 / (1.0 - x * x), 1e-15 * (1.0 / (1.0 - x * x))) << x;
+    EXPECT_EQ(r.v(1), 0.0);
+    EXPECT_NEAR(r.v(2), -2.5 / (1.0 - x * x), 1e-15 * (2.5 / (1.0 - x * x))) << x;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 286);
+}
+
 }  // namespace
 }  // namespace cwm::test
