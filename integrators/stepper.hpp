@@ -88,7 +88,7 @@ class Stepper {
 
   const Scheme& scheme() const { return scheme_; }
   const StepParams& params() const { return par_; }
-  void invalidate() { values_valid_ = curl_valid_ = false; }
+  void invalidate() { values_valid_ = phi_valid_ = curl_valid_ = false; }
 
   // Field evaluations so far (force/control/phi, and curl), for cost accounting.
   long force_evaluations() const { return force_evals_; }
@@ -97,21 +97,34 @@ class Stepper {
   // One step. Returns phi [B, 1] at the final positions; fills `hodge` at every R sub-step if
   // given (so it holds the last rotation's diagnostics).
   Mat<T> step(Mat<T>& z, Mat<T>& p, const Field<T>& field, NoiseSource<T>& noise, HodgeDiagnostics<T>* hodge = nullptr) {
-    advance(z, p, field, noise, hodge);
-    ensure_values(z, field);
+    run(z, p, field, noise, hodge, true);
+    ensure_values(z, field, true);
     return values_.phi;
   }
 
-  // One step without phi at the end: for schemes that end with a drift (ABOBA) this saves the
-  // field evaluation that step() needs for phi.
+  // One step without phi: for schemes that end with a drift (ABOBA) this saves the field
+  // evaluation that step() needs for phi, and the kicks evaluate the field without its phi
+  // (Field::evaluate_forces). z and p are those step() gives.
   void advance(Mat<T>& z, Mat<T>& p, const Field<T>& field, NoiseSource<T>& noise, HodgeDiagnostics<T>* hodge = nullptr) {
+    run(z, p, field, noise, hodge, false);
+  }
+
+  // The field's values at the current z (evaluating if the cache is stale).
+  const FieldValues<T>& values(const Mat<T>& z, const Field<T>& field) {
+    ensure_values(z, field, true);
+    return values_;
+  }
+
+ private:
+  void run(Mat<T>& z, Mat<T>& p, const Field<T>& field, NoiseSource<T>& noise, HodgeDiagnostics<T>* hodge,
+           bool with_phi) {
     const double h = par_.h;
     const Geometry g = par_.geometry();
     for (const SubStep& s : scheme_.steps) {
       const double tau = s.fraction * h;
       switch (s.op) {
         case 'B':
-          ensure_values(z, field);
+          ensure_values(z, field, with_phi);
           kick(p, kick_, tau);
           break;
         case 'R': {
@@ -124,7 +137,7 @@ class Stepper {
               rotate(p, z, curl_, tau, par_.beta_curl, par_.rotation, g);
           }
           if (hodge) {
-            ensure_values(z, field);
+            ensure_values(z, field, with_phi);
             const Mat<T> f_sol = (p - p_minus_) / T(std::max(tau, 1e-8));
             *hodge = hodge_decompose<T>(Mat<T>(values_.force + f_sol), values_.force, f_sol);
           }
@@ -146,18 +159,17 @@ class Stepper {
     }
   }
 
-  // The field's values at the current z (evaluating if the cache is stale).
-  const FieldValues<T>& values(const Mat<T>& z, const Field<T>& field) {
-    ensure_values(z, field);
-    return values_;
-  }
-
- private:
-  void ensure_values(const Mat<T>& z, const Field<T>& field) {
-    if (values_valid_) return;
-    field.evaluate(z, values_);
+  // Evaluates the field at z unless the cache holds its values there (with phi if asked). A
+  // cache filled without phi is completed by a full evaluation, which counts as one more.
+  void ensure_values(const Mat<T>& z, const Field<T>& field, bool with_phi) {
+    if (values_valid_ && (phi_valid_ || !with_phi)) return;
+    if (with_phi)
+      field.evaluate(z, values_);
+    else
+      field.evaluate_forces(z, values_);
     kick_ = net_kick(values_, par_.F_max, par_.kick);
     values_valid_ = true;
+    phi_valid_ = with_phi;
     ++force_evals_;
   }
   // A curl in plane form (Field::curl_planes()) is constant: nothing to evaluate, and the
@@ -175,7 +187,7 @@ class Stepper {
   FieldValues<T> values_;
   Mat<T> kick_, curl_, p_minus_, xi_;
   const std::vector<CurlPlane>* planes_ = nullptr;
-  bool values_valid_ = false, curl_valid_ = false;
+  bool values_valid_ = false, phi_valid_ = false, curl_valid_ = false;
   long force_evals_ = 0, curl_evals_ = 0;
 };
 

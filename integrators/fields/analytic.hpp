@@ -65,10 +65,13 @@ class AnalyticField : public Field<T> {
   virtual Mat<T> gradient(const Mat<T>& z) const = 0;
 
   void evaluate(const Mat<T>& z, FieldValues<T>& out) const override {
+    evaluate_forces(z, out);
+    out.phi = potential(z);
+  }
+  void evaluate_forces(const Mat<T>& z, FieldValues<T>& out) const override {
     check_field_input(*this, z.cols());
     out.force = gradient(z);
-    out.control = Mat<T>::Zero(z.rows(), dim_);
-    out.phi = potential(z);
+    out.control.setZero(z.rows(), dim_);
   }
   bool has_curl() const override { return false; }
   void curl(const Mat<T>& z, Mat<T>& F) const override { F = Mat<T>::Zero(z.rows(), Index(dim_) * dim_); }
@@ -259,6 +262,15 @@ class SumField final : public Field<T> {
       out.force += part.force;
       out.control += part.control;
       out.phi += part.phi;
+    }
+  }
+  void evaluate_forces(const Mat<T>& z, FieldValues<T>& out) const override {
+    terms_.front()->evaluate_forces(z, out);
+    FieldValues<T> part;
+    for (size_t k = 1; k < terms_.size(); ++k) {
+      terms_[k]->evaluate_forces(z, part);
+      out.force += part.force;
+      out.control += part.control;
     }
   }
   bool has_curl() const override {

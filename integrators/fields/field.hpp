@@ -35,6 +35,10 @@ class Field {
   virtual int dim() const = 0;
   // Fills force, control and phi at z [B, D].
   virtual void evaluate(const Mat<T>& z, FieldValues<T>& out) const = 0;
+  // Fills force and control at z, equal to evaluate()'s, and may leave phi stale: what a kick
+  // needs. Fields whose phi costs extra (a closed-form atanh, say) override it; by default it is
+  // evaluate().
+  virtual void evaluate_forces(const Mat<T>& z, FieldValues<T>& out) const { evaluate(z, out); }
   // Whether curl() is non-zero; schemes skip the rotation when it is not.
   virtual bool has_curl() const = 0;
   // The antisymmetric curl F(z) [B, D*D] (row b holds a row-major D x D matrix), *before* the

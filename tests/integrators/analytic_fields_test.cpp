@@ -109,6 +109,20 @@ TEST(AnalyticFields, CompileAndAgreeInFloat) {
   EXPECT_LE((cast<double>(vf.phi) - vd.phi).lpNorm<Eigen::Infinity>(), 1e-5);
 }
 
+// evaluate_forces() gives evaluate()'s force and control bit for bit, for every spec.
+TEST(AnalyticFields, EvaluateForcesIsEvaluateWithoutPhi) {
+  const Mat<double> z = ball_points(9, 8, 12u);
+  for (const std::string& spec : kAnalyticSpecs) {
+    const auto f = make_field<double>(spec, 8);
+    const FieldValues<double> full = eval(*f, z);
+    FieldValues<double> forces;
+    f->evaluate_forces(z, forces);
+    EXPECT_EQ(forces.force, full.force) << spec;
+    EXPECT_EQ(forces.control, full.control) << spec;
+    EXPECT_EQ(forces.control.rows(), 9) << spec;
+  }
+}
+
 // Specs work for every scalar type; a Jet field's values equal the double field's.
 TEST(AnalyticFields, SpecsBuildJetFields) {
   using J = ceres::Jet<double, 3>;

@@ -97,6 +97,31 @@ TEST(PresetCost, PalindromesReuseTheirLastEvaluations) {
   }
 }
 
+// advance() kicks with Field::evaluate_forces (no phi): the same z and p as step(), bit for bit,
+// at the same number of evaluations; values() afterwards completes phi with one more evaluation.
+TEST(PresetCost, AdvanceIsStepWithoutPhi) {
+  const auto field = fields::make_field<double>("hyperbolic-drive+double-well+rank2-curl", 6);
+  for (const SchemePreset& preset : scheme_presets()) {
+    StepParams par;
+    apply_variants(par, preset.variants);
+    par.T_c = 0.1, par.beta_curl = 0.7;
+    Stepper<double> a(preset.scheme(), par), s(preset.scheme(), par);
+    PhiloxNoise<double> na(5), ns(5);
+    Mat<double> za = Mat<double>::Constant(4, 6, 0.1), pa = Mat<double>::Constant(4, 6, 0.2);
+    Mat<double> zs = za, ps = pa, phi;
+    for (int k = 0; k < 6; ++k) {
+      a.advance(za, pa, *field, na);
+      phi = s.step(zs, ps, *field, ns);
+    }
+    EXPECT_EQ(za, zs) << preset.name;
+    EXPECT_EQ(pa, ps) << preset.name;
+    const long before = a.force_evaluations();
+    EXPECT_LE(before, s.force_evaluations()) << preset.name;
+    EXPECT_EQ(a.values(za, *field).phi, phi) << preset.name;
+    EXPECT_EQ(a.force_evaluations(), before + 1) << preset.name;
+  }
+}
+
 struct Moments {
   double mean_x2, standard_error;
 };
