@@ -15,6 +15,13 @@ option(CWM_X86_64_V3 "Compile for x86-64-v3 (AVX2, FMA)" ON)
 option(CWM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# No errno from the math functions and no trapping floating-point exceptions (nothing here reads
+# errno or unmasks a trap): sqrt is then one instruction instead of one plus a branch to a library
+# call, and clamps may be evaluated as selects, so per-row algebra loops over a batch vectorise
+# (the geodesic drift's coefficients, integrators/substeps/drift.hpp). Neither flag permits any
+# value-changing transformation (no reassociation, no contraction beyond the default), so every
+# result is the same bit for bit.
+add_compile_options(-fno-math-errno -fno-trapping-math)
 if(CWM_X86_64_V3 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   add_compile_options(-march=x86-64-v3)
 endif()

@@ -45,6 +45,7 @@
 // geometry/poincare.hpp, by rounding (tests/integrators/drift_variants_test.cpp).
 #pragma once
 #include <stdexcept>
+#include <vector>
 
 #include "integrators/substeps/metric.hpp"
 #include "integrators/substeps/squash.hpp"
@@ -172,50 +173,91 @@ void drift_euclidean(Mat<T>& z, const Mat<T>& p, double tau, double V_alg, Geome
   }
 }
 
+namespace detail {
+
+// The geodesic flow of one row in the basis of its span: z1 = fz z + fp p, p1 = qz z + qp p.
+template <class T>
+struct GeodesicRowMap {
+  T fz, fp, qz, qp;
+};
+
+// The row algebra of the geodesic drift after tanh: from the dot products |z|^2, <z,p>, |p|^2,
+// pn = |p| > 0 and th = tanh(s tau / 2) to the coefficients of the result in the basis (z, p).
+// No calls and no branches other than selects, so a loop over rows vectorises.
+template <class T>
+GeodesicRowMap<T> geodesic_row_map(const T& zz, const T& zp, const T& pp, const T& pn, const T& th) {
+  const T lambda0 = T(2) / (T(1) - zz);
+  // y = kappa p; z1 = z (+) y = ez z + ep p (exact Mobius addition).
+  const T kappa = th / pn;
+  const T zy = kappa * zp, y2 = kappa * kappa * pp;
+  const T C = T(1) - zz;
+  const T den = T(1) + T(2) * zy + zz * y2;
+  const T ez = (T(1) + T(2) * zy + y2) / den, ep = C * kappa / den;
+  // gyr[z, y] p = p + 2 (A z + B y) / den with <z,p>, <y,p> = kappa |p|^2, <z,y>, |z|^2, |y|^2.
+  const T yp = kappa * pp;
+  const T Ag = -zp * y2 + yp + T(2) * zy * yp;
+  const T Bg = -yp * zz - zp;
+  const T z1 = span_sq(ez, ep, zz, zp, pp);
+  const T f = projection_factor(z1);
+  // lambda(z1) / lambda(z) at the point z actually lands on: f^2 z1 after the projection
+  // (f = 1 exactly when it does not act). Scaling by lambda at the unprojected z1 instead would
+  // pump energy: each projected step would multiply K by (lambda(z1) / lambda(0.99))^2, which
+  // grows |p| exponentially at the clamp and overflows once tanh saturates (z1 = 1).
+  const T scale = (T(2) / (T(1) - f * f * z1)) / lambda0;
+  return {f * ez, f * ep, scale * T(2) * Ag / den, scale * (T(1) + T(2) * Bg * kappa / den)};
+}
+
+}  // namespace detail
+
 // The exact geodesic flow of 1/2 lambda^-2 |p|^2 over tau (derivation at the top of the file).
+//
+// Three passes over the batch, so the row algebra runs across rows: (1) the dot products and
+// tanh's argument per row, (2) tanh, (3) the coefficients (detail::geodesic_row_map; this loop
+// has no calls and vectorises) and the update z <- fz z + fp p, p <- qz z + qp p per row. Every
+// row gets the same floating-point operations as a one-pass loop would give it.
 template <class T>
 void drift_geodesic(Mat<T>& z, Mat<T>& p, double tau, double V_alg, Geometry g) {
   using std::sqrt;
   using std::tanh;
-  const Index D = z.cols();
-  for (Index b = 0; b < z.rows(); ++b) {
+  const Index B = z.rows(), D = z.cols();
+  if (g.flat()) {
+    for (Index b = 0; b < B; ++b) {
+      T c = T(tau);
+      if (V_alg > 0) c *= detail::squash_factor(T(p.row(b).norm()), V_alg);
+      detail::set_span(&z(b, 0), static_cast<const T*>(&p(b, 0)), D, T(1), c);
+    }
+    return;
+  }
+  std::vector<T> zz(B), zp(B), pp(B), pn(B), th(B);
+  for (Index b = 0; b < B; ++b) {
+    zz[b] = z.row(b).squaredNorm(), zp[b] = z.row(b).dot(p.row(b)), pp[b] = p.row(b).squaredNorm();
+    pn[b] = sqrt(pp[b]);
+    const T lambda0 = T(2) / (T(1) - zz[b]);
+    T speed = pn[b] / lambda0;  // metric speed s = lambda |v|, v = lambda^-2 p
+    if (V_alg > 0) speed *= detail::squash_factor(T(speed / lambda0), V_alg);  // |v| = s / lambda
+    th[b] = speed * T(tau) / T(2);
+  }
+  for (Index b = 0; b < B; ++b) th[b] = tanh(th[b]);
+  std::vector<T> fz(B), fp(B), qz(B), qp(B);
+  {
+    // Distinct buffers: __restrict lets the compiler vectorise without run-time alias checks.
+    const T *__restrict zz_ = zz.data(), *__restrict zp_ = zp.data(), *__restrict pp_ = pp.data(),
+                        *__restrict pn_ = pn.data(), *__restrict th_ = th.data();
+    T *__restrict fz_ = fz.data(), *__restrict fp_ = fp.data(), *__restrict qz_ = qz.data(), *__restrict qp_ = qp.data();
+    for (Index b = 0; b < B; ++b) {
+      const T n = pn_[b] == T(0) ? T(1) : pn_[b];  // rows with K = 0 are skipped below
+      const detail::GeodesicRowMap<T> c = detail::geodesic_row_map(zz_[b], zp_[b], pp_[b], n, th_[b]);
+      fz_[b] = c.fz, fp_[b] = c.fp, qz_[b] = c.qz, qp_[b] = c.qp;
+    }
+  }
+  for (Index b = 0; b < B; ++b) {
+    if (pn[b] == T(0)) continue;  // K = 0: the flow stands still
     T* zr = &z(b, 0);
     T* pr = &p(b, 0);
-    const T zz = z.row(b).squaredNorm(), zp = z.row(b).dot(p.row(b)), pp = p.row(b).squaredNorm();
-    const T pn = sqrt(pp);
-    if (g.flat()) {
-      T c = T(tau);
-      if (V_alg > 0) c *= detail::squash_factor(pn, V_alg);
-      detail::set_span(zr, static_cast<const T*>(pr), D, T(1), c);
-      continue;
-    }
-    if (pn == T(0)) continue;  // K = 0: the flow stands still
-    const T lambda0 = T(2) / (T(1) - zz);
-    T speed = pn / lambda0;  // metric speed s = lambda |v|, v = lambda^-2 p
-    if (V_alg > 0) speed *= detail::squash_factor(T(speed / lambda0), V_alg);  // |v| = s / lambda
-    // y = kappa p; z1 = z (+) y = ez z + ep p (exact Mobius addition).
-    const T kappa = tanh(speed * T(tau) / T(2)) / pn;
-    const T zy = kappa * zp, y2 = kappa * kappa * pp;
-    const T C = T(1) - zz;
-    const T den = T(1) + T(2) * zy + zz * y2;
-    const T ez = (T(1) + T(2) * zy + y2) / den, ep = C * kappa / den;
-    // gyr[z, y] p = p + 2 (A z + B y) / den with <z,p>, <y,p> = kappa |p|^2, <z,y>, |z|^2, |y|^2.
-    const T yp = kappa * pp;
-    const T Ag = -zp * y2 + yp + T(2) * zy * yp;
-    const T Bg = -yp * zz - zp;
-    const T z1 = detail::span_sq(ez, ep, zz, zp, pp);
-    const T f = detail::projection_factor(z1);
-    // lambda(z1) / lambda(z) at the point z actually lands on: f^2 z1 after the projection
-    // (f = 1 exactly when it does not act). Scaling by lambda at the unprojected z1 instead would
-    // pump energy: each projected step would multiply K by (lambda(z1) / lambda(0.99))^2, which
-    // grows |p| exponentially at the clamp and overflows once tanh saturates (z1 = 1).
-    const T scale = (T(2) / (T(1) - f * f * z1)) / lambda0;
-    const T qz = scale * T(2) * Ag / den, qp = scale * (T(1) + T(2) * Bg * kappa / den);
-    const T fz = f * ez, fp = f * ep;
     for (Index i = 0; i < D; ++i) {
       const T zi = zr[i], pi = pr[i];
-      zr[i] = fz * zi + fp * pi;
-      pr[i] = qz * zi + qp * pi;
+      zr[i] = fz[b] * zi + fp[b] * pi;
+      pr[i] = qz[b] * zi + qp[b] * pi;
     }
   }
 }
