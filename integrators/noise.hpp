@@ -19,6 +19,7 @@
 #include <memory>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/types.hpp"
@@ -94,17 +95,35 @@ class PhiloxZigguratNoise final : public NoiseSource<T> {
 // everywhere: the shipped model was trained on it and every committed result was drawn from it.
 enum class NoiseStream { Philox, PhiloxZiggurat };
 
-inline const std::vector<std::pair<std::string, std::string>>& noise_stream_docs() {
-  static const std::vector<std::pair<std::string, std::string>> docs = {
-      {"philox", "Box-Muller cos on two words of one Philox4x32-10 call per normal (the default stream)"},
-      {"philox-ziggurat", "Boost's ziggurat on Philox4x64-10 words, counter per row (about 5x cheaper)"}};
+struct NoiseStreamInfo {
+  std::string name;
+  NoiseStream stream;
+  std::string doc;
+};
+
+// The one list of streams: parse_noise_stream() and noise_stream_docs() both read it.
+inline const std::vector<NoiseStreamInfo>& noise_streams() {
+  static const std::vector<NoiseStreamInfo> streams = {
+      {"philox", NoiseStream::Philox,
+       "Box-Muller cos on two words of one Philox4x32-10 call per normal (the default stream)"},
+      {"philox-ziggurat", NoiseStream::PhiloxZiggurat,
+       "Boost's ziggurat on Philox4x64-10 words, counter per row (about 5x cheaper)"}};
+  return streams;
+}
+
+inline std::vector<std::pair<std::string, std::string>> noise_stream_docs() {
+  std::vector<std::pair<std::string, std::string>> docs;
+  for (const NoiseStreamInfo& s : noise_streams()) docs.emplace_back(s.name, s.doc);
   return docs;
 }
 
 inline NoiseStream parse_noise_stream(const std::string& name) {
-  if (name == "philox") return NoiseStream::Philox;
-  if (name == "philox-ziggurat") return NoiseStream::PhiloxZiggurat;
-  throw InputError("unknown noise stream '" + name + "' (philox, philox-ziggurat)");
+  std::string names;
+  for (const NoiseStreamInfo& s : noise_streams()) {
+    if (s.name == name) return s.stream;
+    names += (names.empty() ? "" : ", ") + s.name;
+  }
+  throw InputError("unknown noise stream '" + name + "' (" + names + ")");
 }
 
 template <class T>
