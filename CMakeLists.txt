@@ -20,10 +20,11 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # call, and clamps may be evaluated as selects, so per-row algebra loops over a batch vectorise
 # (the geodesic drift's coefficients, integrators/substeps/drift.hpp: the same operations per row,
 # bit for bit). Neither flag permits reassociation, but if-converted code can contract a
-# multiply and an add into one FMA where the branchy code did not: with them the sampling study's
-# flat-oscillator averages moved in the last bit, while the convergence, CFL, rotation, Hodge and
-# Laplacian studies and every golden test stayed bit-identical. Results are reproducible bit for
-# bit per build configuration, as with -march.
+# multiply and an add into one FMA where the branchy code did not. With them some study values
+# moved at rounding (the sampling study's flat-oscillator averages in the last bit; the energy
+# study's BAOAB on the world model, whose energy error grows to 5e5, in the 12th digit), while the
+# convergence, CFL, rotation, Hodge and Laplacian studies and every golden test stayed
+# bit-identical. Results are reproducible bit for bit per build configuration, as with -march.
 add_compile_options(-fno-math-errno -fno-trapping-math)
 if(CWM_X86_64_V3 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   add_compile_options(-march=x86-64-v3)
