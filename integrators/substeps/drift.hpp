@@ -211,9 +211,9 @@ GeodesicRowMap<T> geodesic_row_map(const T& zz, const T& zp, const T& pp, const 
 
 // The exact geodesic flow of 1/2 lambda^-2 |p|^2 over tau (derivation at the top of the file).
 //
-// Three passes over the batch, so the row algebra runs across rows: (1) the dot products and
-// tanh's argument per row, (2) tanh, (3) the coefficients (detail::geodesic_row_map; this loop
-// has no calls and vectorises) and the update z <- fz z + fp p, p <- qz z + qp p per row. Every
+// Passes over the batch, so the row algebra runs across rows: the dot products per row; tanh's
+// argument; tanh; the coefficients (detail::geodesic_row_map); the update z <- fz z + fp p,
+// p <- qz z + qp p per row. The argument and coefficient loops have no calls and vectorise. Every
 // row gets the same floating-point operations as a one-pass loop would give it.
 template <class T>
 void drift_geodesic(Mat<T>& z, Mat<T>& p, double tau, double V_alg, Geometry g) {
@@ -229,13 +229,18 @@ void drift_geodesic(Mat<T>& z, Mat<T>& p, double tau, double V_alg, Geometry g) 
     return;
   }
   std::vector<T> zz(B), zp(B), pp(B), pn(B), th(B);
-  for (Index b = 0; b < B; ++b) {
+  for (Index b = 0; b < B; ++b)
     zz[b] = z.row(b).squaredNorm(), zp[b] = z.row(b).dot(p.row(b)), pp[b] = p.row(b).squaredNorm();
-    pn[b] = sqrt(pp[b]);
-    const T lambda0 = T(2) / (T(1) - zz[b]);
-    T speed = pn[b] / lambda0;  // metric speed s = lambda |v|, v = lambda^-2 p
-    if (V_alg > 0) speed *= detail::squash_factor(T(speed / lambda0), V_alg);  // |v| = s / lambda
-    th[b] = speed * T(tau) / T(2);
+  {
+    const T *__restrict zz_ = zz.data(), *__restrict pp_ = pp.data();
+    T *__restrict pn_ = pn.data(), *__restrict th_ = th.data();
+    for (Index b = 0; b < B; ++b) {
+      pn_[b] = sqrt(pp_[b]);
+      const T lambda0 = T(2) / (T(1) - zz_[b]);
+      T speed = pn_[b] / lambda0;  // metric speed s = lambda |v|, v = lambda^-2 p
+      if (V_alg > 0) speed *= detail::squash_factor(T(speed / lambda0), V_alg);  // |v| = s / lambda
+      th_[b] = speed * T(tau) / T(2);
+    }
   }
   for (Index b = 0; b < B; ++b) th[b] = tanh(th[b]);
   std::vector<T> fz(B), fp(B), qz(B), qp(B);
