@@ -9,6 +9,9 @@ target_link_libraries(cwm_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
                                       Threads::Threads)
 # Random123 headers trip -Wpedantic; they are a system dependency.
 target_compile_definitions(cwm_core PUBLIC EIGEN_DONT_PARALLELIZE)
+# The shipped model's path (io/shipped_model.cpp) is inside the source tree.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/io/shipped_model.cpp PROPERTIES
+                            COMPILE_DEFINITIONS CWM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 # The command-line oracle `cwm`.
 file(GLOB_RECURSE CWM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "io/shipped_model.hpp"
 #include "io/text_file.hpp"
 
 namespace cwm::cli {
@@ -41,7 +42,7 @@ inline bool register_command(int order, AddCommand add) {
 }
 
 // The shipped default model and demo input (results/model/).
-std::string default_weights_path();
-std::string demo_inputs_path();
+using io::default_weights_path;
+using io::demo_inputs_path;
 
 }  // namespace cwm::cli

@@ -9,10 +9,11 @@
 #include <thread>
 
 #include "common/provenance.hpp"
+#include "io/shipped_model.hpp"
 
 namespace cwm::study {
 
-std::filesystem::path shipped_weights() { return source_dir() / "results" / "model" / "default.weights.safetensors"; }
+std::filesystem::path shipped_weights() { return io::default_weights_path(); }
 
 void add_weights_option(CLI::App& app, std::string& weights) {
   if (weights.empty()) weights = shipped_weights().string();

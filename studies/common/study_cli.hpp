@@ -39,8 +39,9 @@ ParseResult try_parse_cli(const std::vector<std::string>& args, const std::strin
 StudyOptions parse_cli(int argc, char** argv, const std::string& study, const std::string& description,
                        const AddOptions& add_options = {}, std::uint64_t default_seed = 7);
 
-// The shipped default model, <source>/results/model/default.weights.safetensors, which every
-// study of the world model reads unless --weights names another.
+// The shipped default model (io::default_weights_path(): <source>/results/model/
+// default.weights.safetensors unless $CWM_DEFAULT_WEIGHTS names another), which every study of
+// the world model reads unless --weights names another.
 std::filesystem::path shipped_weights();
 
 // Adds --weights FILE, storing into `weights` (set to shipped_weights() if empty).
