@@ -150,21 +150,16 @@ const std::vector<System> kSystems = make_systems();
 
 // A field with force, control and phi multiplied by s and the curl unchanged: the system the
 // seed step's 1.5 h of kick per step is consistent with.
-class ScaledField final : public Field<double> {
+class ScaledField final : public ForwardingField<double> {
  public:
-  ScaledField(const Field<double>& f, double s) : f_(f), s_(s) {}
-  int dim() const override { return f_.dim(); }
+  ScaledField(const Field<double>& f, double s) : ForwardingField<double>(f), s_(s) {}
   void evaluate(const Mat<double>& z, FieldValues<double>& out) const override {
-    f_.evaluate(z, out);
+    inner().evaluate(z, out);
     out.force *= s_, out.control *= s_, out.phi *= s_;
   }
-  bool has_curl() const override { return f_.has_curl(); }
-  void curl(const Mat<double>& z, Mat<double>& F) const override { f_.curl(z, F); }
-  const std::vector<CurlPlane>* curl_planes() const override { return f_.curl_planes(); }
-  std::string name() const override { return f_.name() + "*" + format_double(s_); }
+  std::string name() const override { return inner().name() + "*" + format_double(s_); }
 
  private:
-  const Field<double>& f_;
   double s_;
 };
 

@@ -376,15 +376,7 @@ int main(int argc, char** argv) {
     std::vector<WmField> wm_fields;
     {
       // A non-owning view of a field, so the model field and the flip can be summed without copies.
-      struct View final : Field<double> {
-        const Field<double>& f;
-        explicit View(const Field<double>& x) : f(x) {}
-        int dim() const override { return f.dim(); }
-        void evaluate(const Mat<double>& z, FieldValues<double>& o) const override { f.evaluate(z, o); }
-        bool has_curl() const override { return f.has_curl(); }
-        void curl(const Mat<double>& z, Mat<double>& F) const override { f.curl(z, F); }
-        std::string name() const override { return f.name(); }
-      };
+      using View = ForwardingField<double>;  // a non-owning term of the sum
       wm_fields.push_back({"world_model", std::make_unique<View>(wm_model_field), nullptr});
       std::vector<std::unique_ptr<Field<double>>> terms;
       terms.push_back(std::make_unique<View>(wm_model_field));

@@ -5,6 +5,7 @@
 // conservative analytic field force = grad Phi exactly; for the learned world model `force` is the
 // potential net's force head, which is *not* the gradient of its `phi` (REFERENCE.md 7.6).
 #pragma once
+#include <string>
 #include <vector>
 
 #include "core/types.hpp"
@@ -50,6 +51,27 @@ class Field {
   // (the default): only curl() is known.
   virtual const std::vector<CurlPlane>* curl_planes() const { return nullptr; }
   virtual std::string name() const = 0;
+};
+
+// A field that is another field with some part changed: everything is forwarded to `inner`, so a
+// wrapper overrides only what it changes. evaluate_forces() is deliberately not forwarded: its
+// default calls this->evaluate(), so a wrapper that changes evaluate() changes the kicks as well.
+template <class T>
+class ForwardingField : public Field<T> {
+ public:
+  explicit ForwardingField(const Field<T>& inner) : inner_(inner) {}
+  int dim() const override { return inner_.dim(); }
+  void evaluate(const Mat<T>& z, FieldValues<T>& out) const override { inner_.evaluate(z, out); }
+  bool has_curl() const override { return inner_.has_curl(); }
+  void curl(const Mat<T>& z, Mat<T>& F) const override { inner_.curl(z, F); }
+  const std::vector<CurlPlane>* curl_planes() const override { return inner_.curl_planes(); }
+  std::string name() const override { return inner_.name(); }
+
+ protected:
+  const Field<T>& inner() const { return inner_; }
+
+ private:
+  const Field<T>& inner_;
 };
 
 }  // namespace cwm

@@ -37,24 +37,23 @@ inline constexpr std::uint64_t kTeacherNoiseKey = 0x7465616368657221ull;  // "te
 // The base field plus u = gain G a at the current actions [B, A] (set_actions before each frame;
 // the Stepper that uses it must then be invalidated).
 template <class T>
-class TeacherField final : public Field<T> {
+class TeacherField final : public ForwardingField<T> {
  public:
-  TeacherField(const Field<T>& base, Mat<T> G, double gain) : base_(base), G_(std::move(G)), gain_(gain) {}
+  TeacherField(const Field<T>& base, Mat<T> G, double gain) : ForwardingField<T>(base), G_(std::move(G)), gain_(gain) {}
   void set_actions(const Mat<T>& a) { u_ = (T(gain_) * (a * G_.transpose())).eval(); }
-  int dim() const override { return base_.dim(); }
   void evaluate(const Mat<T>& z, FieldValues<T>& out) const override {
-    base_.evaluate(z, out);
+    this->inner().evaluate(z, out);
     out.control += u_;
   }
-  bool has_curl() const override { return base_.has_curl(); }
-  void curl(const Mat<T>& z, Mat<T>& F) const override { base_.curl(z, F); }
-  // curl_planes() is deliberately not forwarded: the teacher rotates through the matrix path, the
-  // code that generated the shipped model's training data, so scripts/train-default-model.sh
-  // keeps reproducing it bit for bit (the plane path agrees only to rounding).
-  std::string name() const override { return base_.name() + "+linear-control:gain=" + fields::format_param(gain_); }
+  // curl_planes() is deliberately hidden: the teacher rotates through the matrix path, the code
+  // that generated the shipped model's training data, so scripts/train-default-model.sh keeps
+  // reproducing it bit for bit (the plane path agrees only to rounding).
+  const std::vector<CurlPlane>* curl_planes() const override { return nullptr; }
+  std::string name() const override {
+    return this->inner().name() + "+linear-control:gain=" + fields::format_param(gain_);
+  }
 
  private:
-  const Field<T>& base_;
   Mat<T> G_;  // [D, A]
   double gain_;
   Mat<T> u_;  // [B, D]

@@ -24,17 +24,10 @@ void random_state(Index B, Index D, std::uint64_t seed, Mat<double>& z, Mat<doub
 }
 
 // The same field with its plane form hidden: the stepper then takes the matrix path.
-class MatrixOnly final : public Field<double> {
+class MatrixOnly final : public ForwardingField<double> {
  public:
-  explicit MatrixOnly(const Field<double>& f) : f_(f) {}
-  int dim() const override { return f_.dim(); }
-  void evaluate(const Mat<double>& z, FieldValues<double>& o) const override { f_.evaluate(z, o); }
-  bool has_curl() const override { return f_.has_curl(); }
-  void curl(const Mat<double>& z, Mat<double>& F) const override { f_.curl(z, F); }
-  std::string name() const override { return f_.name(); }
-
- private:
-  const Field<double>& f_;
+  using ForwardingField<double>::ForwardingField;
+  const std::vector<CurlPlane>* curl_planes() const override { return nullptr; }
 };
 
 TEST(CurlPlanes, AreOfferedForDisjointConstantPlanesOnly) {
