@@ -30,8 +30,14 @@ if(CWM_X86_64_V3 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   add_compile_options(-march=x86-64-v3)
 endif()
 if(CWM_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # The instrumentation changes where g++ contracts a multiply and an add into an FMA, and not
+  # alike in the double and the ceres::Jet code paths; with contraction off every operation rounds
+  # once in both, so tests that compare them bit for bit test the code, not the optimiser
+  # (AnalyticFields.SpecsBuildJetFields fails under ASan or UBSan with contraction, passes without).
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+                      -ffp-contract=off)
   add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(CWM_SANITIZED=1)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

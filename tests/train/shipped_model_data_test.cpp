@@ -16,19 +16,31 @@ namespace {
 
 namespace fs = std::filesystem;
 
-TEST(ShippedModel, TrainingDataIsRegeneratedBitForBit) {
-  const fs::path src = CWM_SOURCE_DIR, bin = CWM_BINARY_DIR;
-  const fs::path out = bin / "test-scratch" / "shipped_model_data" / "data.safetensors";
-  fs::remove_all(out.parent_path());
+const fs::path kSource = CWM_SOURCE_DIR, kBinary = CWM_BINARY_DIR;
+
+// Regenerates the training data into `name` under the scratch directory; returns its fingerprint.
+std::string regenerate(const std::string& name) {
+  const fs::path out = kBinary / "test-scratch" / "shipped_model_data" / name;
+  fs::remove_all(out);
   fs::create_directories(out.parent_path());
-  const std::string cmd = "CWM_EXE='" + (bin / "lib" / "cwm").string() + "' bash '" +
-                          (src / "scripts" / "train-default-model.sh").string() + "' --data-only '" + out.string() +
+  const std::string cmd = "CWM_EXE='" + (kBinary / "lib" / "cwm").string() + "' bash '" +
+                          (kSource / "scripts" / "train-default-model.sh").string() + "' --data-only '" + out.string() +
                           "' > /dev/null";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  const io::File weights = io::read((src / "results" / "model" / "default.weights.safetensors").string());
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  return train::dataset_fingerprint(data::read_latent_dataset(out.string()));
+}
+
+TEST(ShippedModel, TrainingDataIsRegeneratedBitForBit) {
+#ifdef CWM_SANITIZED
+  // A sanitizer build integrates the teacher with other rounding (no FMA contraction, see
+  // CMakeLists.txt), so the shipped fingerprint, a property of the Release x86-64-v3 build, cannot
+  // match; it still shows that the regeneration is deterministic.
+  EXPECT_EQ(regenerate("a.safetensors"), regenerate("b.safetensors"));
+#else
+  const io::File weights = io::read((kSource / "results" / "model" / "default.weights.safetensors").string());
   const auto training = nlohmann::json::parse(weights.metadata.at("training"));
-  EXPECT_EQ(train::dataset_fingerprint(data::read_latent_dataset(out.string())),
-            training.at("data_fingerprint").get<std::string>());
+  EXPECT_EQ(regenerate("data.safetensors"), training.at("data_fingerprint").get<std::string>());
+#endif
 }
 
 }  // namespace
