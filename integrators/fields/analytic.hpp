@@ -254,25 +254,8 @@ class SumField final : public Field<T> {
     if (planar && !all.empty() && planes_are_disjoint(all)) planes_ = std::move(all);
   }
   int dim() const override { return terms_.front()->dim(); }
-  void evaluate(const Mat<T>& z, FieldValues<T>& out) const override {
-    terms_.front()->evaluate(z, out);
-    FieldValues<T> part;
-    for (size_t k = 1; k < terms_.size(); ++k) {
-      terms_[k]->evaluate(z, part);
-      out.force += part.force;
-      out.control += part.control;
-      out.phi += part.phi;
-    }
-  }
-  void evaluate_forces(const Mat<T>& z, FieldValues<T>& out) const override {
-    terms_.front()->evaluate_forces(z, out);
-    FieldValues<T> part;
-    for (size_t k = 1; k < terms_.size(); ++k) {
-      terms_[k]->evaluate_forces(z, part);
-      out.force += part.force;
-      out.control += part.control;
-    }
-  }
+  void evaluate(const Mat<T>& z, FieldValues<T>& out) const override { add_terms(z, out, true); }
+  void evaluate_forces(const Mat<T>& z, FieldValues<T>& out) const override { add_terms(z, out, false); }
   bool has_curl() const override {
     for (const auto& t : terms_)
       if (t->has_curl()) return true;
@@ -288,6 +271,7 @@ class SumField final : public Field<T> {
     }
   }
   const std::vector<CurlPlane>* curl_planes() const override { return planes_ ? &*planes_ : nullptr; }
+
   std::string name() const override {
     std::string n;
     for (const auto& t : terms_) {
@@ -299,6 +283,19 @@ class SumField final : public Field<T> {
   const std::vector<std::unique_ptr<Field<T>>>& terms() const { return terms_; }
 
  private:
+  // The terms' values summed in order: evaluate() with phi, evaluate_forces() without.
+  void add_terms(const Mat<T>& z, FieldValues<T>& out, bool with_phi) const {
+    auto eval = [&](const Field<T>& f, FieldValues<T>& v) { with_phi ? f.evaluate(z, v) : f.evaluate_forces(z, v); };
+    eval(*terms_.front(), out);
+    FieldValues<T> part;
+    for (size_t k = 1; k < terms_.size(); ++k) {
+      eval(*terms_[k], part);
+      out.force += part.force;
+      out.control += part.control;
+      if (with_phi) out.phi += part.phi;
+    }
+  }
+
   std::vector<std::unique_ptr<Field<T>>> terms_;
   std::optional<std::vector<CurlPlane>> planes_;
 };
