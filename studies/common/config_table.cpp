@@ -5,6 +5,7 @@
 
 #include "common/provenance.hpp"
 #include "common/study_cli.hpp"
+#include "common/study_models.hpp"
 
 namespace cwm::study {
 
@@ -17,6 +18,12 @@ ConfigTable& ConfigTable::weights(const std::string& key, std::string& member) {
   entries_.push_back({key,
                       [&member] { return nlohmann::json(std::filesystem::path(member).lexically_relative(source_dir()).string()); },
                       [&member](CLI::App& app) { add_weights_option(app, member); }});
+  return *this;
+}
+
+ConfigTable& ConfigTable::models(const std::string& key, std::string& member) {
+  entries_.push_back({key, [&member] { return nlohmann::json(member); },
+                      [&member](CLI::App& app) { add_models_option(app, member); }});
   return *this;
 }
 

@@ -7,7 +7,8 @@
 //     return ConfigTable()
 //         .option("samples", samples, "random (T, p) pairs per dimension and field", CLI::PositiveNumber)
 //         .value("t_min", t_min)            // in the header, not on the command line
-//         .weights("weights", weights);     // --weights (default: the shipped model), relative in the header
+//         .weights("weights", weights)      // --weights (default: the shipped model), relative in the header
+//         .models("models", models);        // --models (default: all of results/model/models.json)
 //   }
 #pragma once
 #include <CLI/CLI.hpp>
@@ -42,6 +43,9 @@ class ConfigTable {
   // The world-model weights: --weights (default: the shipped model); the header holds the path
   // relative to the source tree.
   ConfigTable& weights(const std::string& key, std::string& member);
+  // The world models to run on (study_models.hpp): --models (default: every listed model); the
+  // header holds the names as given.
+  ConfigTable& models(const std::string& key, std::string& member);
 
   nlohmann::json json() const;
   void add_options(CLI::App& app) const;
