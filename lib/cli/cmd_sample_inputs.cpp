@@ -1,6 +1,11 @@
 // cwm sample-inputs: a reproducible rollout input file (input.z0, input.actions, input.rw0) for a
 // configuration: points uniform in direction with radius uniform in [0, r_max), standard normal
-// actions, router weights softmax(2 xi). Every draw is Philox-seeded.
+// actions, router weights softmax(2 xi). Every draw is Philox-seeded. With --noise-seed S it also
+// writes the thermostat draws input.noise [H, N, B, D] of PhiloxNoise(S) in the order a rollout
+// consumes them, so that `cwm rollout` on the file equals `cwm rollout --seed S` on the same file
+// without them, and another implementation can be handed the same draws (`cwm check`).
+#include <optional>
+
 #include "cli/commands.hpp"
 #include "integrators/noise.hpp"
 #include "model/model_io.hpp"
@@ -15,6 +20,7 @@ std::function<int()> add_sample_inputs(CLI::App& app) {
     int64_t B = 16, H = 8;
     double r_max = 0.6;
     uint64_t seed = 0;
+    std::optional<uint64_t> noise_seed;
   };
   auto o = std::make_shared<Opts>();
   auto* s = app.add_subcommand("sample-inputs", "Write a reproducible rollout input file");
@@ -24,6 +30,7 @@ std::function<int()> add_sample_inputs(CLI::App& app) {
   s->add_option("--horizon", o->H, "horizon H")->check(CLI::PositiveNumber);
   s->add_option("--radius", o->r_max, "largest start radius (< 1)")->check(CLI::Range(0.0, 0.999999));
   s->add_option("--seed", o->seed, "seed");
+  s->add_option("--noise-seed", o->noise_seed, "also write input.noise [H,N,B,D]: the draws of cwm rollout --seed S");
   s->add_option("--out", o->out, "output file")->required();
   return [o] {
     ModelConfig c;
@@ -37,6 +44,19 @@ std::function<int()> add_sample_inputs(CLI::App& app) {
     f.tensors["input.rw0"] = io::from_matrix(in.rw0, {B, K});
     f.metadata["config"] = to_json_text(c);
     f.metadata["seed"] = std::to_string(o->seed);
+    if (o->noise_seed) {
+      const Index N = c.n_refine_steps;
+      PhiloxNoise<double> noise(*o->noise_seed);
+      std::vector<double> draws;
+      draws.reserve(static_cast<size_t>(H * N * B * D));
+      Mat<double> xi(B, D);
+      for (Index k = 0; k < H * N; ++k) {  // one [B, D] block per O sub-step, in rollout order
+        noise.normal(xi);
+        draws.insert(draws.end(), xi.data(), xi.data() + xi.size());
+      }
+      f.tensors["input.noise"] = io::Tensor::from_doubles(io::DType::F64, {H, N, B, D}, draws);
+      f.metadata["noise_seed"] = std::to_string(*o->noise_seed);
+    }
     io::write_atomic(o->out, f);
     return 0;
   };

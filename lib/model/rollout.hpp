@@ -75,10 +75,13 @@ struct RolloutOutput {
 // forward(z0 [B, D], actions [B, H*A], rw0 [B, K]) with every thermostat draw from `noise`
 // (A = action_width(): C in V2).
 // `observer` sees every sub-step of the H * N steps (integrators/step_observer.hpp).
+// rollout_from is the same from a given momentum p0 instead of momentum_init(z0): the step-wise
+// comparison of another implementation (check/check_rollout.hpp) restarts each horizon step from
+// that implementation's (z, p, rw).
 template <class T, class Observer = NoSubStepObserver>
-RolloutOutput<T> rollout(const WorldModel<T>& m, const Mat<T>& z0, const Mat<T>& actions, const Mat<T>& rw0,
-                         NoiseSource<T>& noise, const Scheme& scheme = seed_scheme(),
-                         std::optional<StepParams> params = std::nullopt, Observer&& observer = {}) {
+RolloutOutput<T> rollout_from(const WorldModel<T>& m, const Mat<T>& z0, const Mat<T>& p0, const Mat<T>& actions,
+                              const Mat<T>& rw0, NoiseSource<T>& noise, const Scheme& scheme = seed_scheme(),
+                              std::optional<StepParams> params = std::nullopt, Observer&& observer = {}) {
   const ModelConfig& c = m.config();
   const Index B = z0.rows(), D = c.latent_dim, A = c.action_width(), K = c.num_charts, N = c.n_refine_steps;
   const Index H = actions.cols() / A;
@@ -92,7 +95,7 @@ RolloutOutput<T> rollout(const WorldModel<T>& m, const Mat<T>& z0, const Mat<T>&
 
   Stepper<T> stepper(scheme, params ? *params : reference_step_params(m));
   WorldModelField<T> field(m);
-  Mat<T> z = z0, p = m.momentum_init(z0), rw = rw0, phi;
+  Mat<T> z = z0, p = p0, rw = rw0, phi;
   // phi(z, rw) of the last sub-step: the jump's V_z at the same (z, rw) when the jump value is phi (V1)
   bool have_phi = false;
   HodgeDiagnostics<T> hodge;
@@ -142,6 +145,13 @@ RolloutOutput<T> rollout(const WorldModel<T>& m, const Mat<T>& z0, const Mat<T>&
     }
   o.energy_var = acc / T(double(B * H));
   return o;
+}
+
+template <class T, class Observer = NoSubStepObserver>
+RolloutOutput<T> rollout(const WorldModel<T>& m, const Mat<T>& z0, const Mat<T>& actions, const Mat<T>& rw0,
+                         NoiseSource<T>& noise, const Scheme& scheme = seed_scheme(),
+                         std::optional<StepParams> params = std::nullopt, Observer&& observer = {}) {
+  return rollout_from(m, z0, m.momentum_init(z0), actions, rw0, noise, scheme, params, std::forward<Observer>(observer));
 }
 
 template <class T>
