@@ -71,6 +71,18 @@ include(cmake/cwm_helpers.cmake)
 
 add_subdirectory(lib)
 add_subdirectory(integrators)
+# The Python module `cwm` (pybind11, numpy): ON when Debian's pybind11-dev is installed. It is
+# built for Debian's interpreter (/usr/bin/python3, with python3-numpy and python3-pytest) even
+# when another python3 comes first on PATH; pybind11 finds it through CMake's FindPython.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3)
+endif()
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 2.10 CONFIG QUIET)
+option(CWM_WITH_PYTHON "Build the Python module (lib/python)" ${pybind11_FOUND})
+if(CWM_WITH_PYTHON)
+  add_subdirectory(lib/python)
+endif()
 add_subdirectory(studies)
 add_subdirectory(tests)
 add_subdirectory(paper)

@@ -1,7 +1,8 @@
 # cwm_core: geometry, network blocks, the world model, losses, I/O. Header templates plus the
-# non-template parts (file formats, configuration). Every .cpp below lib/ except the CLI's.
+# non-template parts (file formats, configuration). Every .cpp below lib/ except the CLI's and the
+# Python module's (lib/python/, built by the top-level CMakeLists.txt).
 file(GLOB_RECURSE CWM_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(FILTER CWM_CORE_SOURCES EXCLUDE REGEX ".*/lib/cli/.*")
+list(FILTER CWM_CORE_SOURCES EXCLUDE REGEX ".*/lib/(cli|python)/.*")
 add_library(cwm_core STATIC ${CWM_CORE_SOURCES})
 target_include_directories(cwm_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}
                                            ${RANDOM123_INCLUDE_DIR})

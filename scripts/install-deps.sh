@@ -12,6 +12,8 @@
 #   libcli11-dev                   command lines
 #   librandom123-dev               Philox counter-based generator (thread-count independent)
 #   libgtest-dev libgmock-dev      tests; libbenchmark-dev: benchmarks
+#   pybind11-dev python3-numpy python3-pytest   the Python module `cwm` (lib/python) and its tests,
+#                                  for Debian's /usr/bin/python3
 #   numdiff                        scripts/check-results.sh: a re-run's CSVs against the committed ones, within tolerances
 #   texlive-* latexmk              the paper (pdflatex; bibtex and natbib come with these)
 set -euo pipefail
@@ -20,7 +22,8 @@ if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 PKGS=(build-essential cmake ninja-build git pkg-config
       libeigen3-dev libceres-dev libsundials-dev libboost-dev libboost-iostreams-dev
       libgnuplot-iostream-dev gnuplot-nox nlohmann-json3-dev libcli11-dev librandom123-dev
-      libgtest-dev libgmock-dev libbenchmark-dev numdiff)
+      libgtest-dev libgmock-dev libbenchmark-dev numdiff
+      pybind11-dev python3-dev python3-numpy python3-pytest)
 if [ "${CWM_WITH_PAPER:-1}" = "1" ]; then
   PKGS+=(texlive-latex-recommended texlive-latex-extra texlive-science texlive-fonts-recommended latexmk)
 fi

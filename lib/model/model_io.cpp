@@ -182,19 +182,23 @@ WorldModelParams<double> init_params(const ModelConfig& c, uint64_t seed) {
   return w;
 }
 
-WorldModel<double> load_world_model(const std::string& path, const std::string& config_override,
-                                    std::optional<ReferenceVersion> version) {
-  const io::File f = io::read(path);
+WorldModel<double> world_model_from_file(const io::File& f, const std::string& config_override,
+                                         std::optional<ReferenceVersion> version, const std::string& what) {
   ModelConfig c;
   if (config_override.empty()) {
     auto it = f.metadata.find("config");
-    if (it == f.metadata.end()) throw InputError(path + ": no __metadata__.config (pass --config)");
-    c = parse_config_text(it->second, path + " __metadata__.config");
+    if (it == f.metadata.end()) throw InputError(what + ": no __metadata__.config (pass --config)");
+    c = parse_config_text(it->second, what + " __metadata__.config");
   } else {
     c = parse_config_text(config_override, "--config");
   }
-  resolve_reference_version(f, c, version, path);
-  return WorldModel<double>(c, params_from_state_dict(f, c, path));
+  resolve_reference_version(f, c, version, what);
+  return WorldModel<double>(c, params_from_state_dict(f, c, what));
+}
+
+WorldModel<double> load_world_model(const std::string& path, const std::string& config_override,
+                                    std::optional<ReferenceVersion> version) {
+  return world_model_from_file(io::read(path), config_override, version, path);
 }
 
 int64_t parameter_count(WorldModelParams<double>& w, const ModelConfig& c, bool trainable_only) {

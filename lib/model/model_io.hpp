@@ -38,6 +38,11 @@ WorldModelParams<double> init_params(const ModelConfig& c, uint64_t seed);
 // version resolved against `version` when given.
 WorldModel<double> load_world_model(const std::string& path, const std::string& config_override = "",
                                     std::optional<ReferenceVersion> version = std::nullopt);
+// The same from a state dict already in memory (the Python module's cwm.Model); `what` names it
+// in messages.
+WorldModel<double> world_model_from_file(const io::File& f, const std::string& config_override = "",
+                                         std::optional<ReferenceVersion> version = std::nullopt,
+                                         const std::string& what = "state dict");
 
 int64_t parameter_count(WorldModelParams<double>& w, const ModelConfig& c, bool trainable_only = true);
 

@@ -1,0 +1,21 @@
+# The Python module `cwm` (module.cpp), built into <build>/python so that
+# `PYTHONPATH=<build>/python python3 -c "import cwm"` works from the build tree, and installed
+# into <prefix>/lib/python3/dist-packages by `cmake --install`. It links the same static
+# libraries as the CLI, which must then be position-independent.
+# The interpreter is chosen in the top-level CMakeLists.txt (Debian's /usr/bin/python3).
+find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+
+set_target_properties(cwm_core cwm_integrators PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# NO_EXTRAS: no link-time optimisation (the static libraries are not LTO objects) and no strip.
+pybind11_add_module(cwm_python NO_EXTRAS module.cpp numpy_tensors.cpp)
+set_target_properties(cwm_python PROPERTIES OUTPUT_NAME cwm LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+target_include_directories(cwm_python PRIVATE ${CMAKE_SOURCE_DIR}/lib)
+target_link_libraries(cwm_python PRIVATE cwm_core cwm_integrators)
+target_compile_definitions(cwm_python PRIVATE CWM_VERSION="${PROJECT_VERSION}")
+install(TARGETS cwm_python LIBRARY DESTINATION lib/python3/dist-packages)
+
+# The module's tests (tests/python, pytest) against the golden vectors, as one ctest test.
+add_test(NAME python_module
+         COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/tests/python)
+set_tests_properties(python_module PROPERTIES TIMEOUT 600 ENVIRONMENT
+  "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CWM_GOLDEN_DIR=${CWM_GOLDEN_DIR};CWM_SOURCE_DIR=${CMAKE_SOURCE_DIR};CWM_BINARY_DIR=${CMAKE_BINARY_DIR}")
