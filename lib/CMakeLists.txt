@@ -4,8 +4,8 @@
 file(GLOB_RECURSE CWM_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(FILTER CWM_CORE_SOURCES EXCLUDE REGEX ".*/lib/(cli|python)/.*")
 add_library(cwm_core STATIC ${CWM_CORE_SOURCES})
-target_include_directories(cwm_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}
-                                           ${RANDOM123_INCLUDE_DIR})
+target_include_directories(cwm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                           $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> ${RANDOM123_INCLUDE_DIR})
 target_link_libraries(cwm_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Ceres::ceres
                                       Threads::Threads)
 # Random123 headers trip -Wpedantic; they are a system dependency.

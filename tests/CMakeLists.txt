@@ -20,3 +20,10 @@ foreach(src ${CWM_BENCHES})
   get_filename_component(name ${src} NAME_WE)
   cwm_add_benchmark(${name} ${src} LIBS cwm_integrators)
 endforeach()
+
+# The CMake package: install this build, then configure, build and run a consumer project
+# against the installed tree (tests/package/).
+add_test(NAME cmake_package
+         COMMAND ${CMAKE_COMMAND} -DBIN=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_SOURCE_DIR} -DGOLDEN=${CWM_GOLDEN_DIR}
+                 -DGENERATOR=${CMAKE_GENERATOR} -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_consumer.cmake)
+set_tests_properties(cmake_package PROPERTIES TIMEOUT 600)
