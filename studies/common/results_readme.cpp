@@ -5,6 +5,7 @@
 #include <map>
 
 #include "common/csv.hpp"
+#include "common/model_outputs.hpp"
 #include "common/paper_macros.hpp"
 #include "common/summary.hpp"
 #include "core/types.hpp"
@@ -22,7 +23,43 @@ std::string markdown_value(const std::string& text, int digits) {
   return format_number(v, digits);
 }
 
-std::string expand_results_readme(const std::string& text, const fs::path& results) {
+namespace {
+
+const std::string kPerModel = "{{per-model}}";
+
+std::string replace_all(std::string s, const std::string& from, const std::string& to) {
+  for (size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size())) s.replace(at, from.size(), to);
+  return s;
+}
+
+// The template with every {{per-model}} line repeated per listed model.
+std::string expand_per_model_lines(const std::string& text, const fs::path& results) {
+  if (text.find(kPerModel) == std::string::npos) return text;
+  const std::vector<std::string> names = listed_model_names(results / "model" / "models.json");
+  std::string out;
+  for (size_t pos = 0; pos < text.size();) {
+    const size_t end = std::min(text.find('\n', pos), text.size());
+    const std::string line = text.substr(pos, end - pos), nl = end < text.size() ? "\n" : "";
+    pos = end + 1;
+    if (line.rfind(kPerModel, 0) != 0) {
+      out += line + nl;
+      continue;
+    }
+    const std::string body = line.substr(kPerModel.size());
+    for (const std::string& name : names) {
+      StudyModel m;
+      m.name = name;
+      const std::string suffix = model_suffix(m);
+      out += replace_all(replace_all(replace_all(body, "{{model}}", name), "@}}", suffix + "}}"), "@:", suffix + ":") + nl;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string expand_results_readme(const std::string& template_text, const fs::path& results) {
+  const std::string text = expand_per_model_lines(template_text, results);
   std::map<std::string, std::map<std::string, SummaryEntry>> studies;  // loaded on first use
   auto entry = [&](const std::string& study, const std::string& key, const std::string& ph) -> const SummaryEntry& {
     auto it = studies.find(study);

@@ -2,6 +2,12 @@
 // placeholder {{study.key}} (or {{study.key:N}} for N significant digits instead of the
 // summary's own), which the `paper` target expands from results/<study>/summary.csv. The
 // README's findings therefore always state the numbers of the committed runs.
+//
+// A line that starts with {{per-model}} is repeated once per model of
+// <results>/model/models.json, in its order (so a newly listed model gets its row without editing
+// the template): in each copy {{model}} is the model's name and a placeholder whose key ends in
+// '@' ({{hodge.defect@}}, {{hodge.defect@:2}}) reads that model's key (model_outputs.hpp: the
+// default's own key, "defect_torch_d32" for torch-d32).
 #pragma once
 #include <filesystem>
 #include <string>

@@ -22,15 +22,27 @@ std::string required_string(const nlohmann::json& entry, const char* key, const 
   return entry[key].get<std::string>();
 }
 
-}  // namespace
-
-std::vector<StudyModel> listed_models() {
-  const std::filesystem::path list = models_list();
+nlohmann::json read_list(const std::filesystem::path& list) {
   std::ifstream in(list);
   if (!in) throw InputError("cannot read the model list " + list.string());
   const nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded() || !j.contains("models") || !j["models"].is_array())
     throw InputError(list.string() + ": not a JSON object with a \"models\" array");
+  return j;
+}
+
+}  // namespace
+
+std::vector<std::string> listed_model_names(const std::filesystem::path& models_json) {
+  std::vector<std::string> names;
+  const nlohmann::json j = read_list(models_json);  // named: a temporary's member would dangle in the loop
+  for (const nlohmann::json& e : j["models"]) names.push_back(required_string(e, "name", models_json.string()));
+  return names;
+}
+
+std::vector<StudyModel> listed_models() {
+  const std::filesystem::path list = models_list();
+  const nlohmann::json j = read_list(list);
   std::vector<StudyModel> models;
   for (const nlohmann::json& e : j["models"]) {
     StudyModel m;

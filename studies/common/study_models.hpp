@@ -21,6 +21,10 @@ struct StudyModel {
 // like the CLI). InputError if the list is malformed or names a missing file.
 std::vector<StudyModel> listed_models();
 
+// The model names of a model list (a models.json) in its order, without resolving the weights
+// (the results README lists the committed models). InputError if the list is malformed.
+std::vector<std::string> listed_model_names(const std::filesystem::path& models_json);
+
 // The models named in `names` ("a,b", in that order; "" or "all": every listed model).
 // InputError naming an unknown or repeated name.
 std::vector<StudyModel> select_models(const std::string& names);

@@ -49,6 +49,21 @@ TEST(ResultsReadme, RejectsStalePlaceholdersNamingThem) {
   EXPECT_NE(message("{{demo.order:0}}").find("digits"), std::string::npos);
 }
 
+TEST(ResultsReadme, RepeatsPerModelLinesOncePerListedModel) {
+  ScratchDir dir;
+  write_summary(dir.path());
+  fs::create_directories(dir.path() / "model");
+  spit(dir.path() / "model" / "models.json", R"({"models": [{"name": "default"}, {"name": "torch-d32"}]})");
+  spit(dir.path() / "demo" / "summary.csv",
+       slurp(dir.path() / "demo" / "summary.csv") + "order_torch_d32,1.0123,observed order (torch-d32),3\n");
+  EXPECT_EQ(expand_results_readme("| model | order |\n{{per-model}}| {{model}} | {{demo.order@}} ({{demo.order@:5}}) |\nend {{demo.count}}\n",
+                                  dir.path()),
+            "| model | order |\n| default | 2.00 (1.9987) |\n| torch-d32 | 1.01 (1.0123) |\nend 864\n");
+  // A model without its key fails naming the placeholder.
+  spit(dir.path() / "model" / "models.json", R"({"models": [{"name": "default"}, {"name": "other"}]})");
+  EXPECT_THROW(expand_results_readme("{{per-model}}{{demo.order@}}\n", dir.path()), InputError);
+}
+
 TEST(ResultsReadme, WritesOnlyWhenTheTextChanges) {
   ScratchDir dir;
   write_summary(dir.path());
