@@ -7,7 +7,9 @@
 // numerical blow-up near the boundary; the reference also projects every drift onto |z| <= 0.99.
 //
 // Over a grid of step h, l and start radius r0 (up to 0.99), with each of the 2^3 subsets of the
-// bounds switched on, trajectories of the shipped default model (fixed chart weights and action per
+// bounds switched on, trajectories of every listed world model (results/model/models.json, --models;
+// rows carry a `model` column, the default model keeps its summary keys and figures, the others'
+// end in their name: common/model_outputs.hpp) (fixed chart weights and action per
 // trajectory, the model's own momentum initialisation, the thermostat at the model's T_c, the
 // reference step) are integrated for a fixed number of steps, and each trajectory is classified:
 //   blow-up          a non-finite z or p at any sub-step
@@ -30,6 +32,7 @@
 
 #include "common/config_table.hpp"
 #include "common/csv.hpp"
+#include "common/model_outputs.hpp"
 #include "common/figure.hpp"
 #include "common/output_dir.hpp"
 #include "common/parallel.hpp"
@@ -72,7 +75,7 @@ struct Config {
   double probe_interior = 0.5, probe_near = 0.95;  // start radii of the figures over h
   int batch = 64;
   int steps = 200;
-  std::string weights;
+  std::string models;  // default: every model of results/model/models.json
 
   ConfigTable table() {
     return ConfigTable()
@@ -83,7 +86,7 @@ struct Config {
         .value("probe_near", probe_near)
         .option("batch", batch, "trajectories per grid cell", CLI::PositiveNumber)
         .option("steps", steps, "steps per trajectory", CLI::PositiveNumber)
-        .weights("weights", weights);
+        .models("models", models);
   }
 };
 
@@ -252,7 +255,7 @@ int main(int argc, char** argv) {
   const ConfigTable table = cfg.table();
   const StudyOptions opt = parse_cli(
       argc, argv, "cfl",
-      "Fraction of the default world model's trajectories that blow up, leave the ball or hit the projection clamp "
+      "Fraction of each world model's trajectories that blow up, leave the ball or hit the projection clamp "
       "over a grid of step, min_length and start radius, with and without each CFL squashing bound",
       [&](CLI::App& app) { table.add_options(app); });
   return guarded("cfl", [&] {
@@ -266,204 +269,234 @@ int main(int argc, char** argv) {
     for (double r : {cfg.probe_interior, cfg.probe_near})
       if (std::find(cfg.radii.begin(), cfg.radii.end(), r) == cfg.radii.end())
         throw InputError("cfl: the probe radius " + short_text(r) + " is not on the grid of start radii");
-    const WorldModel<double> model = load_world_model(cfg.weights);
-    const ModelConfig& mc = model.config();
+    const std::vector<StudyModel> models = select_models(cfg.models);
+    std::vector<WorldModel<double>> wms;
+    for (const StudyModel& m : models) wms.push_back(load_world_model(m.weights.string()));
+    const size_t nmod = models.size();
     OutputDir out(opt.out_dir);
-    const CsvHeader header = make_header(opt, table.json());
+    nlohmann::json config = table.json();
+    config["models"] = models_config(models);
+    const CsvHeader header = make_header(opt, config);
 
     std::vector<GridCell> cells;
     for (double h : cfg.dts)
       for (double l : cfg.lengths)
         for (double r0 : cfg.radii)
           for (int mask : kMasks) cells.push_back({h, l, r0, mask});
-    Progress progress("cfl", cells.size());
+    const size_t nc = cells.size();
+    Progress progress("cfl", nmod * nc);
 
-    // Starts per radius (shared by every h, l and bound subset); the thermostat's draws per
-    // cell index, so that subsets of one (h, l, r0) see the same noise.
-    std::map<double, Starts> starts;
-    for (size_t i = 0; i < cfg.radii.size(); ++i)
-      starts.emplace(cfg.radii[i], make_starts(model, cfg.batch, cfg.radii[i], derive_seed(opt.seed, 0)));
+    // Starts per model and radius (shared by every h, l and bound subset); the thermostat's draws
+    // per cell index, so that subsets of one (h, l, r0) see the same noise, and every model the
+    // same directions, actions and draws.
+    std::vector<std::map<double, Starts>> starts(nmod);
+    for (size_t k = 0; k < nmod; ++k)
+      for (size_t i = 0; i < cfg.radii.size(); ++i)
+        starts[k].emplace(cfg.radii[i], make_starts(wms[k], cfg.batch, cfg.radii[i], derive_seed(opt.seed, 0)));
     const std::uint64_t noise_base = derive_seed(opt.seed, 1);
 
-    std::vector<CellResult> results(cells.size());
-    parallel_for(cells.size(), opt.threads, [&](size_t i) {
+    std::vector<std::vector<CellResult>> all_results(nmod, std::vector<CellResult>(nc));  // [model][cell]
+    parallel_for(nmod * nc, opt.threads, [&](size_t j) {
+      const size_t k = j / nc, i = j % nc;
+      const ModelConfig& mc = wms[k].config();
       const GridCell& c = cells[i];
       const CflBounds cfl = cfl_bounds(c.l, c.h, mc.gamma_friction, mc.T_c, mc.latent_dim);
-      const Starts& s = starts.at(c.r0);
+      const Starts& s = starts[k].at(c.r0);
       // The noise seed depends on (h, l, r0) only, not on the subset of bounds.
       const size_t base_cell = i - i % kMasks.size();
-      const Integration r = integrate_cell(model, s.z0, s.p0, s.rw, s.a, cell_params(mc, c), cfl.F_max, cfl.V_alg,
+      const Integration r = integrate_cell(wms[k], s.z0, s.p0, s.rw, s.a, cell_params(mc, c), cfl.F_max, cfl.V_alg,
                                            cfg.steps, derive_seed(noise_base, base_cell));
-      results[i] = summarise(r.stats);
-      results[i].recompute_diff = r.recompute_diff;
+      all_results[k][i] = summarise(r.stats);
+      all_results[k][i].recompute_diff = r.recompute_diff;
       progress.advance();
     });
-    for (const CellResult& r : results)
-      if (!(r.recompute_diff < 1e-9))
-        throw std::runtime_error("the recomputed drift differs from the library's by " + format_double(r.recompute_diff) +
-                                 ": the clamp classification would not describe the library's step");
+    for (const auto& results : all_results)
+      for (const CellResult& r : results)
+        if (!(r.recompute_diff < 1e-9))
+          throw std::runtime_error("the recomputed drift differs from the library's by " + format_double(r.recompute_diff) +
+                                   ": the clamp classification would not describe the library's step");
 
     CsvWriter w(out.path("cells.csv"), header,
-                {"h", "min_length", "r0", "bounds", "F_on", "V_on", "cf_on", "F_max", "V_alg", "cf_max", "frac_blow_up",
+                {"model", "h", "min_length", "r0", "bounds", "F_on", "V_on", "cf_on", "F_max", "V_alg", "cf_max", "frac_blow_up",
                  "frac_left_ball", "frac_boundary", "frac_clamped", "clamp_events", "max_radius", "boundary_gap",
                  "max_step_over_l", "max_hyp_step_over_l", "max_kick_over_F_max", "max_speed_over_V_alg",
                  "trajectories", "steps"});
-    for (size_t i = 0; i < cells.size(); ++i) {
-      const GridCell& c = cells[i];
-      const Bounds on = Bounds::of(c.mask);
-      const CflBounds cfl = cfl_bounds(c.l, c.h, mc.gamma_friction, mc.T_c, mc.latent_dim);
-      const CellResult& r = results[i];
-      w.row({c.h, c.l, c.r0, on.name(), on.F, on.V, on.C, cfl.F_max, cfl.V_alg, cfl.cf_max, r.blow_up, r.left, r.boundary,
-             r.clamped, r.clamp_events, r.max_radius, 1.0 - r.max_radius, r.max_step_euclid / c.l, r.max_step_hyp / c.l, r.max_kick_ratio,
-             r.max_speed_ratio, cfg.batch, cfg.steps});
-    }
+    for (size_t k = 0; k < nmod; ++k)
+      for (size_t i = 0; i < nc; ++i) {
+        const ModelConfig& mc = wms[k].config();
+        const GridCell& c = cells[i];
+        const Bounds on = Bounds::of(c.mask);
+        const CflBounds cfl = cfl_bounds(c.l, c.h, mc.gamma_friction, mc.T_c, mc.latent_dim);
+        const CellResult& r = all_results[k][i];
+        w.row({models[k].name, c.h, c.l, c.r0, on.name(), on.F, on.V, on.C, cfl.F_max, cfl.V_alg, cfl.cf_max, r.blow_up, r.left, r.boundary,
+               r.clamped, r.clamp_events, r.max_radius, 1.0 - r.max_radius, r.max_step_euclid / c.l, r.max_step_hyp / c.l, r.max_kick_ratio,
+               r.max_speed_ratio, cfg.batch, cfg.steps});
+      }
     w.close();
 
-    // ---- summary ----
-    auto find = [&](double h, double l, double r0, int mask) -> const CellResult* {
-      for (size_t i = 0; i < cells.size(); ++i)
-        if (cells[i].h == h && cells[i].l == l && cells[i].r0 == r0 && cells[i].mask == mask) return &results[i];
-      return nullptr;
-    };
-    // The largest value of `f` over the cells with bound subset `mask` (every subset for -1).
-    auto worst = [&](int mask, auto f) {
-      double m = -std::numeric_limits<double>::infinity();
-      for (size_t i = 0; i < cells.size(); ++i)
-        if (mask < 0 || cells[i].mask == mask) m = std::max(m, f(cells[i], results[i]));
-      return m;
-    };
-    Summary sum;
-    sum.add("cells", cells.size(), "grid cells (h x min_length x r0 x bound subsets)");
-    sum.add("trajectories_per_cell", cfg.batch, "trajectories per cell");
-    sum.add("steps", cfg.steps, "steps per trajectory");
-    sum.add("h_min", cfg.dts.front(), "smallest step h of the grid");
-    sum.add("h_max", cfg.dts.back(), "largest step h of the grid");
-    sum.add("r_max", cfg.radii.back(), "largest start radius of the grid");
-    sum.add("model_dt", mc.dt, "the model's step h");
-    sum.add("model_min_length", mc.min_length, "the model's min_length");
-    sum.add("blow_up_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.blow_up; }),
-            "largest fraction of blown-up trajectories in any cell, any subset of bounds");
-    sum.add("left_ball_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.left; }),
-            "largest fraction of trajectories whose drift lands at |z| >= 1, any cell and subset");
-    sum.add("boundary_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.boundary; }),
-            "largest fraction of trajectories reaching within 1e-6 of the boundary, any cell and subset");
-    auto gap = [](const GridCell&, const CellResult& r) { return -(1.0 - r.max_radius); };
-    sum.add("boundary_gap_min", -worst(-1, gap), "smallest 1 - |z| of any drift before the projection, any cell and subset");
-    double gap_v_on = 1, gap_v_off = 1;
-    for (size_t i = 0; i < cells.size(); ++i) {
-      double& g = Bounds::of(cells[i].mask).V ? gap_v_on : gap_v_off;
-      g = std::min(g, 1.0 - results[i].max_radius);
-    }
-    sum.add("boundary_gap_min_v_on", gap_v_on, "smallest 1 - |z| before the projection over the subsets with V_alg on");
-    sum.add("boundary_gap_min_v_off", gap_v_off, "smallest 1 - |z| before the projection over the subsets with V_alg off");
-    for (int mask : {7, 0}) {
-      const std::string b = Bounds::of(mask).name();
-      sum.add("step_over_l_max_" + b, worst(mask, [](const GridCell& c, const CellResult& r) { return r.max_step_euclid / c.l; }),
-              "largest Euclidean step / min_length over the grid, bounds " + b);
-      sum.add("hyp_step_over_l_max_" + b, worst(mask, [](const GridCell& c, const CellResult& r) { return r.max_step_hyp / c.l; }),
-              "largest hyperbolic step / min_length over the grid, bounds " + b);
-    }
-    sum.add("step_over_l_max_v", worst(2, [](const GridCell& c, const CellResult& r) { return r.max_step_euclid / c.l; }),
-            "largest Euclidean step / min_length over the grid, V_alg alone");
-    sum.add("kick_over_fmax_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.max_kick_ratio; }),
-            "largest raw kick |force - control| / F_max over the grid");
-    sum.add("speed_over_valg_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.max_speed_ratio; }),
-            "largest raw drift velocity |w| / V_alg over the grid");
-    // Clamp fractions at the probe cells the paper quotes.
-    const double l0 = mc.min_length;
-    auto probe = [&](const std::string& key, double h, double r0, int mask, const std::string& what) {
-      if (const CellResult* c = find(h, l0, r0, mask))
-        sum.add(key, c->clamped, "fraction clamped, " + what + " (h " + short_text(h) + ", min_length " +
-                                     short_text(l0) + ", r0 " + short_text(r0) + ")");
-    };
-    const double h_big = cfg.dts.back(), r_in = cfg.probe_interior, r_near = cfg.probe_near;
-    sum.add("probe_h", h_big, "the large step of the clamp probes");
-    sum.add("probe_r_interior", r_in, "the interior start radius of the clamp probes");
-    for (int mask : kMasks) {
-      std::string key = Bounds::of(mask).name();
-      std::transform(key.begin(), key.end(), key.begin(), [](char ch) { return ch == '+' ? '_' : char(std::tolower(ch)); });
-      probe("clamped_interior_" + key, h_big, r_in, mask, "interior start, large h, bounds " + Bounds::of(mask).name());
-    }
-    probe("clamped_default_rmax", mc.dt, cfg.radii.back(), 7, "the model's h, largest start radius, all bounds");
-    for (double r0 : cfg.radii)
-      if (r0 > 0.97 && r0 < cfg.radii.back()) {
-        probe("clamped_default_near", mc.dt, r0, 7, "the model's h, start near the boundary, all bounds");
-        sum.add("near_radius", r0, "the near-boundary start radius of the probe clamped_default_near");
-        break;
-      }
-    probe("clamped_default_interior", mc.dt, r_in, 7, "the model's h, interior start, all bounds");
-    probe("clamped_default_interior_none", mc.dt, r_in, 0, "the model's h, interior start, no bounds");
-    sum.add("probe_r_near", r_near, "the near-boundary start radius of the clamped_near_* probes");
-    probe("clamped_near_all", h_big, r_near, 7, "near start, large h, all bounds");
-    probe("clamped_near_f_cf", h_big, r_near, 5, "near start, large h, bounds F+cf");
-    probe("clamped_near_none", h_big, r_near, 0, "near start, large h, no bounds");
-    const double recompute = worst(-1, [](const GridCell&, const CellResult& r) { return r.recompute_diff; });
-    sum.add("recompute_diff", recompute,
-            "max |projected recomputed drift - library drift|: the classified positions are the library's");
-    sum.write(out, header);
-
-    // ---- figures ----
+    // ---- summary: the grid once, then each model's numbers (model_outputs.hpp) ----
+    Summary summary;
+    summary.add("cells", cells.size(), "grid cells (h x min_length x r0 x bound subsets)");
+    summary.add("trajectories_per_cell", cfg.batch, "trajectories per cell");
+    summary.add("steps", cfg.steps, "steps per trajectory");
+    summary.add("h_min", cfg.dts.front(), "smallest step h of the grid");
+    summary.add("h_max", cfg.dts.back(), "largest step h of the grid");
+    summary.add("r_max", cfg.radii.back(), "largest start radius of the grid");
+    summary.add("probe_h", cfg.dts.back(), "the large step of the clamp probes");
+    summary.add("probe_r_interior", cfg.probe_interior, "the interior start radius of the clamp probes");
+    summary.add("probe_r_near", cfg.probe_near, "the near-boundary start radius of the clamped_near_* probes");
+    summary.add("models", nmod, "world models the study ran on");
     const fs::path csv = out.path("cells.csv");
-    const std::string h0 = format_double(mc.dt), l0s = format_double(l0);
-    auto by_subset = [&](const std::string& title, const std::string& x, const Axis& xa, const std::string& y,
-                         const Axis& ya, std::vector<std::pair<std::string, std::string>> where) {
-      Figure f;
-      f.title = title;
-      f.x = xa, f.y = ya;
-      for (int mask : kMasks) {
-        auto wh = where;
-        wh.emplace_back("bounds", Bounds::of(mask).name());
-        f.series.push_back({csv, x, y, wh, "", "bounds " + Bounds::of(mask).name(), Style::linespoints});
+    for (size_t k = 0; k < nmod; ++k) {
+      const ModelConfig& mc = wms[k].config();
+      const std::vector<CellResult>& results = all_results[k];
+      ModelSummary sum(summary, models[k]);
+      auto find = [&](double h, double l, double r0, int mask) -> const CellResult* {
+        for (size_t i = 0; i < cells.size(); ++i)
+          if (cells[i].h == h && cells[i].l == l && cells[i].r0 == r0 && cells[i].mask == mask) return &results[i];
+        return nullptr;
+      };
+      // The largest value of `f` over the cells with bound subset `mask` (every subset for -1).
+      auto worst = [&](int mask, auto f) {
+        double m = -std::numeric_limits<double>::infinity();
+        for (size_t i = 0; i < cells.size(); ++i)
+          if (mask < 0 || cells[i].mask == mask) m = std::max(m, f(cells[i], results[i]));
+        return m;
+      };
+      sum.add("model_dt", mc.dt, "the model's step h");
+      sum.add("model_min_length", mc.min_length, "the model's min_length");
+      sum.add("blow_up_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.blow_up; }),
+              "largest fraction of blown-up trajectories in any cell, any subset of bounds");
+      sum.add("left_ball_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.left; }),
+              "largest fraction of trajectories whose drift lands at |z| >= 1, any cell and subset");
+      sum.add("boundary_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.boundary; }),
+              "largest fraction of trajectories reaching within 1e-6 of the boundary, any cell and subset");
+      auto gap = [](const GridCell&, const CellResult& r) { return -(1.0 - r.max_radius); };
+      sum.add("boundary_gap_min", -worst(-1, gap), "smallest 1 - |z| of any drift before the projection, any cell and subset");
+      double gap_v_on = 1, gap_v_off = 1;
+      for (size_t i = 0; i < cells.size(); ++i) {
+        double& g = Bounds::of(cells[i].mask).V ? gap_v_on : gap_v_off;
+        g = std::min(g, 1.0 - results[i].max_radius);
       }
-      return f;
-    };
-    const Axis frac{"fraction of trajectories clamped by the projection", "1", false, -0.02, 1.02};
-    const Axis hx{"step h", "model time", true, {}, {}};
-    const std::string lt = ", min_length " + short_text(l0);
-    Figure fi = by_subset("projection clamp hits from interior starts, r0 = " + short_text(r_in) + lt, "h", hx,
-                          "frac_clamped", frac, {{"r0", format_double(r_in)}, {"min_length", l0s}});
-    fi.key = "center left";
-    render(fi, out.path("clamped_vs_h_interior"));
-    Figure fn = by_subset("projection clamp hits from near the boundary, r0 = " + short_text(r_near) + lt, "h", hx,
-                          "frac_clamped", frac, {{"r0", format_double(r_near)}, {"min_length", l0s}});
-    fn.key = "bottom right";
-    render(fn, out.path("clamped_vs_h_near"));
-    Figure fr = by_subset("projection clamp hits at the model's step h = " + short_text(mc.dt) + lt, "r0",
-                          {"start radius r0", "1", false, {}, {}}, "frac_clamped", frac, {{"h", h0}, {"min_length", l0s}});
-    fr.key = "top left";
-    render(fr, out.path("clamped_vs_r0"));
-    Figure fg = by_subset("closest approach to the boundary before the projection, r0 = " + short_text(cfg.radii.back()) + lt,
-                          "h", hx, "boundary_gap", {"1 - max |z| before the projection", "1", true, {}, {}},
-                          {{"r0", format_double(cfg.radii.back())}, {"min_length", l0s}});
-    fg.key = "bottom left";
-    render(fg, out.path("boundary_gap"));
-    {
-      Figure f;
-      f.title = "largest Euclidean displacement per step relative to min_length, r0 = " + short_text(r_near);
-      f.x = hx;
-      f.y = {"max |z(n+1) - z(n)| / min_length", "1", true, {}, {}};
-      for (double l : cfg.lengths)
-        for (int mask : {7, 0})
-          f.series.push_back({csv, "h", "max_step_over_l",
-                              {{"r0", format_double(r_near)}, {"min_length", format_double(l)}, {"bounds", Bounds::of(mask).name()}},
-                              "", "min_length " + short_text(l) + ", bounds " + Bounds::of(mask).name(), Style::linespoints});
-      f.slopes.push_back({0, cfg.dts.front(), 1.0, "one min_length per step"});
-      f.key = "top left";
-      render(f, out.path("step_over_l"));
-    }
-    {
-      Figure f;
-      f.title = "largest hyperbolic displacement per step relative to min_length, all bounds on" + lt;
-      f.x = hx;
-      f.y = {"max d(z(n), z(n+1)) / min_length", "1", true, {}, {}};
+      sum.add("boundary_gap_min_v_on", gap_v_on, "smallest 1 - |z| before the projection over the subsets with V_alg on");
+      sum.add("boundary_gap_min_v_off", gap_v_off, "smallest 1 - |z| before the projection over the subsets with V_alg off");
+      for (int mask : {7, 0}) {
+        const std::string b = Bounds::of(mask).name();
+        sum.add("step_over_l_max_" + b, worst(mask, [](const GridCell& c, const CellResult& r) { return r.max_step_euclid / c.l; }),
+                "largest Euclidean step / min_length over the grid, bounds " + b);
+        sum.add("hyp_step_over_l_max_" + b, worst(mask, [](const GridCell& c, const CellResult& r) { return r.max_step_hyp / c.l; }),
+                "largest hyperbolic step / min_length over the grid, bounds " + b);
+      }
+      sum.add("step_over_l_max_v", worst(2, [](const GridCell& c, const CellResult& r) { return r.max_step_euclid / c.l; }),
+              "largest Euclidean step / min_length over the grid, V_alg alone");
+      sum.add("kick_over_fmax_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.max_kick_ratio; }),
+              "largest raw kick |force - control| / F_max over the grid");
+      sum.add("speed_over_valg_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.max_speed_ratio; }),
+              "largest raw drift velocity |w| / V_alg over the grid");
+      // Clamp fractions at the probe cells the paper quotes.
+      const double l0 = mc.min_length;
+      auto probe = [&](const std::string& key, double h, double r0, int mask, const std::string& what) {
+        if (const CellResult* c = find(h, l0, r0, mask))
+          sum.add(key, c->clamped, "fraction clamped, " + what + " (h " + short_text(h) + ", min_length " +
+                                       short_text(l0) + ", r0 " + short_text(r0) + ")");
+      };
+      const double h_big = cfg.dts.back(), r_in = cfg.probe_interior, r_near = cfg.probe_near;
+      for (int mask : kMasks) {
+        std::string key = Bounds::of(mask).name();
+        std::transform(key.begin(), key.end(), key.begin(), [](char ch) { return ch == '+' ? '_' : char(std::tolower(ch)); });
+        probe("clamped_interior_" + key, h_big, r_in, mask, "interior start, large h, bounds " + Bounds::of(mask).name());
+      }
+      probe("clamped_default_rmax", mc.dt, cfg.radii.back(), 7, "the model's h, largest start radius, all bounds");
       for (double r0 : cfg.radii)
-        f.series.push_back({csv, "h", "max_hyp_step_over_l",
-                            {{"r0", format_double(r0)}, {"min_length", l0s}, {"bounds", "all"}}, "",
-                            "r0 = " + short_text(r0), Style::linespoints});
-      f.slopes.push_back({0, cfg.dts.front(), 1.0, "one min_length per step"});
-      f.key = "top left";
-      render(f, out.path("hyp_step_over_l"));
-    }
+        if (r0 > 0.97 && r0 < cfg.radii.back()) {
+          probe("clamped_default_near", mc.dt, r0, 7, "the model's h, start near the boundary, all bounds");
+          sum.add("near_radius", r0, "the near-boundary start radius of the probe clamped_default_near");
+          break;
+        }
+      probe("clamped_default_interior", mc.dt, r_in, 7, "the model's h, interior start, all bounds");
+      probe("clamped_default_interior_none", mc.dt, r_in, 0, "the model's h, interior start, no bounds");
+      probe("clamped_near_all", h_big, r_near, 7, "near start, large h, all bounds");
+      probe("clamped_near_f_cf", h_big, r_near, 5, "near start, large h, bounds F+cf");
+      probe("clamped_near_none", h_big, r_near, 0, "near start, large h, no bounds");
+      const double recompute = worst(-1, [](const GridCell&, const CellResult& r) { return r.recompute_diff; });
+      sum.add("recompute_diff", recompute,
+              "max |projected recomputed drift - library drift|: the classified positions are the library's");
+
+      // ---- figures: one set per model, named by model_name_of ----
+      const std::string mt = models[k].name == "default" ? "" : " [model " + models[k].name + "]";
+      auto stem = [&](const std::string& base) { return out.path(model_name_of(models[k], base)); };
+      const std::string h0 = format_double(mc.dt), l0s = format_double(l0);
+      auto by_subset = [&](const std::string& title, const std::string& x, const Axis& xa, const std::string& y,
+                           const Axis& ya, std::vector<std::pair<std::string, std::string>> where) {
+        Figure f;
+        f.title = title;
+        f.x = xa, f.y = ya;
+        f.title += mt;
+        for (int mask : kMasks) {
+          auto wh = where;
+          wh.insert(wh.begin(), model_row(models[k]));
+          wh.emplace_back("bounds", Bounds::of(mask).name());
+          f.series.push_back({csv, x, y, wh, "", "bounds " + Bounds::of(mask).name(), Style::linespoints});
+        }
+        return f;
+      };
+      const Axis frac{"fraction of trajectories clamped by the projection", "1", false, -0.02, 1.02};
+      const Axis hx{"step h", "model time", true, {}, {}};
+      const std::string lt = ", min_length " + short_text(l0);
+      Figure fi = by_subset("projection clamp hits from interior starts, r0 = " + short_text(r_in) + lt, "h", hx,
+                            "frac_clamped", frac, {{"r0", format_double(r_in)}, {"min_length", l0s}});
+      fi.key = "center left";
+      render(fi, stem("clamped_vs_h_interior"));
+      Figure fn = by_subset("projection clamp hits from near the boundary, r0 = " + short_text(r_near) + lt, "h", hx,
+                            "frac_clamped", frac, {{"r0", format_double(r_near)}, {"min_length", l0s}});
+      fn.key = "bottom right";
+      render(fn, stem("clamped_vs_h_near"));
+      Figure fr = by_subset("projection clamp hits at the model's step h = " + short_text(mc.dt) + lt, "r0",
+                            {"start radius r0", "1", false, {}, {}}, "frac_clamped", frac, {{"h", h0}, {"min_length", l0s}});
+      fr.key = "top left";
+      render(fr, stem("clamped_vs_r0"));
+      Figure fg = by_subset("closest approach to the boundary before the projection, r0 = " + short_text(cfg.radii.back()) + lt,
+                            "h", hx, "boundary_gap", {"1 - max |z| before the projection", "1", true, {}, {}},
+                            {{"r0", format_double(cfg.radii.back())}, {"min_length", l0s}});
+      fg.key = "bottom left";
+      render(fg, stem("boundary_gap"));
+      {
+        Figure f;
+        f.title = "largest Euclidean displacement per step relative to min_length, r0 = " + short_text(r_near) + mt;
+        f.x = hx;
+        f.y = {"max |z(n+1) - z(n)| / min_length", "1", true, {}, {}};
+        for (double l : cfg.lengths)
+          for (int mask : {7, 0})
+            f.series.push_back({csv, "h", "max_step_over_l",
+                                {model_row(models[k]), {"r0", format_double(r_near)}, {"min_length", format_double(l)},
+                                 {"bounds", Bounds::of(mask).name()}},
+                                "", "min_length " + short_text(l) + ", bounds " + Bounds::of(mask).name(), Style::linespoints});
+        f.slopes.push_back({0, cfg.dts.front(), 1.0, "one min_length per step"});
+        f.key = "top left";
+        render(f, stem("step_over_l"));
+      }
+      {
+        Figure f;
+        f.title = "largest hyperbolic displacement per step relative to min_length, all bounds on" + lt + mt;
+        f.x = hx;
+        f.y = {"max d(z(n), z(n+1)) / min_length", "1", true, {}, {}};
+        for (double r0 : cfg.radii)
+          f.series.push_back({csv, "h", "max_hyp_step_over_l",
+                              {model_row(models[k]), {"r0", format_double(r0)}, {"min_length", l0s}, {"bounds", "all"}}, "",
+                              "r0 = " + short_text(r0), Style::linespoints});
+        f.slopes.push_back({0, cfg.dts.front(), 1.0, "one min_length per step"});
+        f.key = "top left";
+        render(f, stem("hyp_step_over_l"));
+      }
+    }  // models
+    summary.write(out, header);
+    // The paper's side-by-side table: each model's worst cells and its clamping at its own h.
+    write_models_table(out.path("table_models.csv"), header, summary, models,
+                       {{"blow-up max", "blow_up_max"},
+                        {"clamped at own h from r0 " + short_text(cfg.probe_interior), "clamped_default_interior"},
+                        {"raw kick / F_max max", "kick_over_fmax_max"},
+                        {"step / min_length max (all bounds)", "step_over_l_max_all"},
+                        {"hyperbolic step / min_length max", "hyp_step_over_l_max_all"}});
     for (const auto& name : out.commit()) std::cout << (opt.out_dir / name).string() << '\n';
   });
 }

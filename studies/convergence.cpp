@@ -24,8 +24,10 @@
 //
 // Sweep: every preset x every drift variant x (on fields with a curl) every rotation variant,
 // and for `seed` each of these with the reference and the exact metric factors, on every field
-// including the world model (fixed chart weights and action). Squashing bounds are off (min_length = 0):
-// they are O(h) perturbations by construction and belong to the cfl study.
+// including the world models (fixed chart weights and action; one field per model of
+// results/model/models.json or --models: `world_model` for the default, `world_model_<name>` for
+// the others, the same start states for all). Squashing bounds are off (min_length = 0): they are
+// O(h) perturbations by construction and belong to the cfl study.
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -39,6 +41,7 @@
 #include "common/csv.hpp"
 #include "common/figure.hpp"
 #include "common/fit.hpp"
+#include "common/model_outputs.hpp"
 #include "common/output_dir.hpp"
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
@@ -69,8 +72,12 @@ struct FieldCase {
   std::string key;    // short name used in CSVs and tables
   std::string spec;   // field spec (analytic) or "world-model"
   bool world_model = false;
+  std::string model = "";  // world model: its name in results/model/models.json (set per run)
 };
-void to_json(nlohmann::json& j, const FieldCase& c) { j = {{"key", c.key}, {"spec", c.spec}}; }
+void to_json(nlohmann::json& j, const FieldCase& c) {
+  j = {{"key", c.key}, {"spec", c.spec}};
+  if (!c.model.empty()) j["model"] = c.model;
+}
 
 struct Config {
   std::vector<FieldCase> fields = {
@@ -96,7 +103,7 @@ struct Config {
   double rtol = 1e-12, atol = 1e-13; // reference tolerances (cvode-adams; arkode-erk checks it)
   double fit_h_max = 0.0625;         // slopes fitted over h <= fit_h_max ...
   double fit_floor_factor = 30;      // ... and errors above this multiple of the reference floor
-  std::string weights;
+  std::string models;                // default: every model of results/model/models.json
   int wm_chart = -1;                 // fixed chart weights: uniform (-1) or one-hot
   double wm_action = 0.5;            // fixed action, every component
 
@@ -123,7 +130,7 @@ struct Config {
         .constant("check_solver", "arkode-erk")
         .value("fit_h_max", fit_h_max)
         .value("fit_floor_factor", fit_floor_factor)
-        .weights("weights", weights)
+        .models("models", models)
         .option("wm_chart", wm_chart, "world model's fixed chart: -1 uniform weights, else one-hot")
         .option("wm_action", wm_action, "world model's fixed action (every component)")
         .constant("min_length", 0.0);
@@ -306,8 +313,8 @@ struct OrderRow {
 // Where the world-model runs depart from the model's own settings (its beta_curl, T_c and
 // min_length, its encoder's chart weights, its jumps and a free action), for the figure titles.
 // Kept short: a 900-pixel title holds about 115 characters.
-std::string wm_conditions(const Config& cfg) {
-  return "world-model, beta_curl x " + cwm::fields::format_param(cfg.wm_beta_scale) + ", T_c = 0, no bounds/jumps, " +
+std::string wm_conditions(const Config& cfg, const std::string& model) {
+  return (model == "default" ? std::string("world-model") : model) + ", beta_curl x " + cwm::fields::format_param(cfg.wm_beta_scale) + ", T_c = 0, no bounds/jumps, " +
          (cfg.wm_chart < 0 ? std::string("uniform charts") : "chart " + std::to_string(cfg.wm_chart)) +
          ", action " + cwm::fields::format_param(cfg.wm_action);
 }
@@ -347,13 +354,39 @@ int main(int argc, char** argv) {
       cfg.rtol = 1e-10, cfg.atol = 1e-11;
       cfg.fit_h_max = 0.25;
     }
-    // Fields. The world model is loaded once and shared (evaluation is const).
-    const WorldModel<double> model = load_world_model(cfg.weights);
-    const ModelConfig& mc = model.config();
+    // Fields. The configured world-model case stands for one field per model; each model is loaded
+    // once and shared (evaluation is const).
+    const std::vector<StudyModel> models = select_models(cfg.models);
+    std::vector<WorldModel<double>> wms;
+    for (const StudyModel& m : models) wms.push_back(load_world_model(m.weights.string()));
+    {
+      std::vector<FieldCase> expanded;
+      for (const FieldCase& fc : cfg.fields) {
+        if (!fc.world_model) {
+          expanded.push_back(fc);
+          continue;
+        }
+        for (const StudyModel& m : models) expanded.push_back({model_name_of(m, fc.key), fc.spec, true, m.name});
+      }
+      cfg.fields = expanded;
+    }
+    auto field_case = [&](const std::string& key) -> const FieldCase& {
+      for (const FieldCase& fc : cfg.fields)
+        if (fc.key == key) return fc;
+      throw std::logic_error("convergence: no field " + key);
+    };
+    auto is_world_model = [&](const std::string& key) { return field_case(key).world_model; };
+    auto wm_of = [&](const FieldCase& fc) -> const WorldModel<double>& {
+      for (size_t k = 0; k < models.size(); ++k)
+        if (models[k].name == fc.model) return wms[k];
+      throw std::logic_error("convergence: field " + fc.key + " names no loaded model");
+    };
     std::vector<std::unique_ptr<Field<double>>> fields;
     std::vector<double> betas;
     for (const FieldCase& fc : cfg.fields) {
       if (fc.world_model) {
+        const WorldModel<double>& model = wm_of(fc);
+        const ModelConfig& mc = model.config();
         const Mat<double> rw = fits::chart_weights_row(mc.num_charts, cfg.wm_chart);
         const Mat<double> a = Mat<double>::Constant(1, mc.action_width(), cfg.wm_action);
         fields.push_back(std::make_unique<fits::FixedContextModelField<double>>(model, rw, a));
@@ -364,11 +397,15 @@ int main(int argc, char** argv) {
       }
     }
     const size_t nf = cfg.fields.size();
+    // Start states seeded by the field's index; every world model uses the first one's, so the
+    // models are compared from the same states.
     std::vector<Start> starts;
+    size_t first_wm = nf;
     for (size_t f = 0; f < nf; ++f) {
       const bool wm = cfg.fields[f].world_model;
+      if (wm && first_wm == nf) first_wm = f;
       starts.push_back(make_start(wm ? cfg.wm_batch : cfg.batch, fields[f]->dim(), cfg.r_min, cfg.r_max, cfg.speed,
-                                  derive_seed(opt.seed, f)));
+                                  derive_seed(opt.seed, wm ? first_wm : f)));
     }
     auto t_end_of = [&](size_t f) { return cfg.fields[f].world_model ? cfg.wm_t_end : cfg.t_end; };
     auto k_max_of = [&](size_t f) { return cfg.fields[f].world_model ? cfg.wm_k_max : cfg.k_max; };
@@ -400,7 +437,9 @@ int main(int argc, char** argv) {
     });
 
     OutputDir out(opt.out_dir);
-    const CsvHeader header = make_header(opt, table.json());
+    nlohmann::json config = table.json();
+    config["models"] = models_config(models);
+    const CsvHeader header = make_header(opt, config);
 
     // References: accuracy floor and the radius range the trajectories stay in.
     CsvWriter rcsv(out.path("references.csv"), header,
@@ -510,7 +549,7 @@ int main(int argc, char** argv) {
         double lo = 1e300, hi = -1e300;
         int nfields = 0, converging = 0;
         for (const OrderRow& o : orders) {
-          if (o.config != c || o.field == "world_model") continue;
+          if (o.config != c || is_world_model(o.field)) continue;
           const std::string lim = converges_to.at({o.field, o.config});
           const std::string shown = lim == "none" ? nearest.at({o.field, o.config}) : lim;
           if (o.system != shown) continue;
@@ -643,33 +682,9 @@ int main(int argc, char** argv) {
     sum.add("k_min", cfg.k_min, "coarsest step exponent k (h = 2^-k)", 3);
     sum.add("wm_k_max", cfg.wm_k_max, "finest step exponent on the world model", 3);
     sum.add("dim", cfg.dim, "dimension of the analytic fields", 3);
-    sum.add("wm_dim", mc.latent_dim, "latent dimension of the world model", 3);
     sum.add("batch", cfg.batch, "initial conditions per analytic field", 3);
     sum.add("wm_batch", cfg.wm_batch, "initial conditions on the world model", 3);
-    sum.add("wm_beta_curl", betas.back(), "beta_curl of the world-model runs (its own times wm_beta_scale)", 3);
     sum.add("wm_beta_scale", cfg.wm_beta_scale, "multiplier of the world model's own beta_curl in these runs", 3);
-    if (mc.use_boris) {
-      // Stiffness of the model's own curl: the largest gyration rate |beta lambda^-2 F|_2 (the
-      // spectral norm of the antisymmetric generator) over the world-model start states, and the
-      // h at which its rotation angle per step, rate * h, is 0.1.
-      size_t wf = 0;
-      for (size_t f = 0; f < nf; ++f)
-        if (cfg.fields[f].world_model) wf = f;
-      const Mat<double>& z0 = starts[wf].z0;
-      Mat<double> F;
-      fields[wf]->curl(z0, F);
-      const int D = int(z0.cols());
-      double rate = 0;
-      for (Index b = 0; b < z0.rows(); ++b) {
-        const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Fb(F.row(b).data(), D, D);
-        const double s2 = Eigen::JacobiSVD<Eigen::MatrixXd>(Fb).singularValues()(0);
-        const double l = 2 / (1 - z0.row(b).squaredNorm());  // conformal factor lambda(z)
-        rate = std::max(rate, mc.beta_curl * s2 / (l * l));
-      }
-      sum.add("wm_own_curl_rate", rate, "largest gyration rate |beta lambda^-2 F|_2 of the model's own curl at the start states", 3);
-      sum.add("wm_own_curl_h", 0.1 / rate, "the h at which the model's own curl turns p by 0.1 rad per step", 3);
-      sum.add("wm_own_curl_angle_dt", rate * mc.dt, "rotation angle per step at the model's own beta_curl and dt", 3);
-    }
     sum.add("rtol", cfg.rtol, "relative tolerance of the references", 2);
     sum.add("atol", cfg.atol, "absolute tolerance of the references", 2);
     sum.add("fit_h_max", cfg.fit_h_max, "slopes are fitted over h up to this", 3);
@@ -686,10 +701,6 @@ int main(int argc, char** argv) {
     }
     sum.add("vv_frictionless_order", median_order("VV", "hamiltonian-frictionless"),
             "VV: median least-squares order against the frictionless Hamiltonian model", 3);
-    sum.add("baoab_wm_order", o_of("world_model", "BAOAB", "hamiltonian"),
-            "BAOAB: least-squares order against the Hamiltonian model on the world model", 3);
-    sum.add("seed_wm_error_finest_stated_scaled", err_of("world_model", "seed", "stated-force1.5"),
-            "seed: world-model error at the finest h against the stated model with force x1.5", 3);
     sum.add("seed_limit", limit_of("seed"), "the system the seed preset converges to (analytic fields)");
     // The seed step with the reference factors: the error against its nearest system is smallest at
     // some h and grows like 1/h below it (the O(1e-5) epsilons of every step accumulate).
@@ -716,10 +727,6 @@ int main(int argc, char** argv) {
       sum.add("seed_best_h", h_min, "seed (reference factors), harmonic field: the h of the smallest error", 3);
       sum.add("seed_best_error", e_min, "seed (reference factors), harmonic field: the smallest error over h", 3);
       sum.add("seed_finest_halving_order", o_fin, "seed (reference factors), harmonic field: order of the finest halving", 3);
-      const auto [wh, we, wo] = seed_curve("world_model");
-      sum.add("seed_wm_best_h", wh, "seed (reference factors), world model: the h of the smallest error", 3);
-      sum.add("seed_wm_best_error", we, "seed (reference factors), world model: the smallest error over h", 3);
-      sum.add("seed_wm_finest_halving_order", wo, "seed (reference factors), world model: order of the finest halving", 3);
       sum.add("seed_nearest", shown_system("harmonic", "seed", "none"), "the system the seed preset comes closest to");
       // The reference's Mobius epsilon shrinks z by 1 / (1 + eps) in each of the two drifts per
       // step: after t / h steps an error of about 2 eps |z| t / h.
@@ -755,13 +762,57 @@ int main(int argc, char** argv) {
             "BAOAB with the seed drift: median slope against the Hamiltonian model", 3);
     sum.add("baoab_naive_order_curl", o_of("curl_multi", baoab_naive, "hamiltonian"),
             "BAOAB with the naive rotation: order on the multi-plane curl field", 3);
-    sum.add("baoab_naive_order_wm", o_of("world_model", baoab_naive, "hamiltonian"),
-            "BAOAB with the naive rotation: order on the world model", 3);
+    // Per world model (model_outputs.hpp: the default keeps its keys).
+    sum.add("models", Index(models.size()), "world models the study ran on");
+    for (size_t wf = 0; wf < nf; ++wf) {
+      const FieldCase& fc = cfg.fields[wf];
+      if (!fc.world_model) continue;
+      const StudyModel& sm = models[size_t(&wm_of(fc) - wms.data())];
+      const ModelConfig& mc = wm_of(fc).config();
+      ModelSummary ws(sum, sm);
+      ws.add("wm_dim", mc.latent_dim, "latent dimension of the world model", 3);
+      ws.add("wm_beta_curl", betas[wf], "beta_curl of the world-model runs (its own times wm_beta_scale)", 3);
+      if (mc.use_boris) {
+        // Stiffness of the model's own curl: the largest gyration rate |beta lambda^-2 F|_2 (the
+        // spectral norm of the antisymmetric generator) over the world-model start states, and the
+        // h at which its rotation angle per step, rate * h, is 0.1.
+        const Mat<double>& z0 = starts[wf].z0;
+        Mat<double> F;
+        fields[wf]->curl(z0, F);
+        const int D = int(z0.cols());
+        double rate = 0;
+        for (Index b = 0; b < z0.rows(); ++b) {
+          const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Fb(F.row(b).data(), D, D);
+          const double s2 = Eigen::JacobiSVD<Eigen::MatrixXd>(Fb).singularValues()(0);
+          const double l = 2 / (1 - z0.row(b).squaredNorm());  // conformal factor lambda(z)
+          rate = std::max(rate, mc.beta_curl * s2 / (l * l));
+        }
+        ws.add("wm_own_curl_rate", rate, "largest gyration rate |beta lambda^-2 F|_2 of the model's own curl at the start states", 3);
+        ws.add("wm_own_curl_h", 0.1 / rate, "the h at which the model's own curl turns p by 0.1 rad per step", 3);
+        ws.add("wm_own_curl_angle_dt", rate * mc.dt, "rotation angle per step at the model's own beta_curl and dt", 3);
+      }
+      ws.add("baoab_wm_order", o_of(fc.key, "BAOAB", "hamiltonian"),
+             "BAOAB: least-squares order against the Hamiltonian model on the world model", 3);
+      ws.add("seed_wm_error_finest_stated_scaled", err_of(fc.key, "seed", "stated-force1.5"),
+             "seed: world-model error at the finest h against the stated model with force x1.5", 3);
+      const auto [wh, we, wo] = seed_curve(fc.key);
+      ws.add("seed_wm_best_h", wh, "seed (reference factors), world model: the h of the smallest error", 3);
+      ws.add("seed_wm_best_error", we, "seed (reference factors), world model: the smallest error over h", 3);
+      ws.add("seed_wm_finest_halving_order", wo, "seed (reference factors), world model: order of the finest halving", 3);
+      ws.add("baoab_naive_order_wm", o_of(fc.key, baoab_naive, "hamiltonian"),
+             "BAOAB with the naive rotation: order on the world model", 3);
+    }
     double floor_max = 0;
     for (size_t f = 0; f < nf; ++f)
       for (size_t s = 0; s < kSystems.size(); ++s) floor_max = std::max(floor_max, refs[f * kSystems.size() + s].floor);
     sum.add("reference_floor", floor_max, "largest |z| difference between cvode-adams and arkode-erk references", 2);
-    sum.add("configurations", Index(items.size()), "scheme configurations x fields run");
+    // The count the key had with one model: the analytic fields and the default model's field
+    // (each further model adds as many as the default's); every pair run is configurations_all.
+    Index default_pairs = 0;
+    for (const Item& it : items)
+      default_pairs += !cfg.fields[it.field].world_model || cfg.fields[it.field].model == "default";
+    sum.add("configurations", default_pairs, "scheme configurations x fields run");
+    sum.add("configurations_all", Index(items.size()), "scheme configurations x fields run, every world model's field included");
     sum.add("class_two_configs", n_class2, "configurations of order 2 (within 0.15) on every analytic field");
     sum.add("class_one_configs", n_class1, "configurations of order 1 (within 0.15) on every analytic field");
     sum.add("class_none_configs", n_none, "configurations that converge to no system on any analytic field");
@@ -770,6 +821,14 @@ int main(int argc, char** argv) {
             "configurations whose class differs from the rule: order 2 iff symmetric, consistent, geodesic drift, "
             "rotation not naive, exact factors; no limit iff the reference Mobius epsilon acts");
     sum.write(out, header);
+    // The paper's side-by-side table of the world models (their curls run at wm_beta_scale x beta).
+    write_models_table(out.path("table_models.csv"), header, sum, models,
+                       {{"own curl rate", "wm_own_curl_rate"},
+                        {"rad per step at own beta and dt", "wm_own_curl_angle_dt"},
+                        {"h for 0.1 rad per step", "wm_own_curl_h"},
+                        {"BAOAB order", "baoab_wm_order"},
+                        {"BAOAB naive-rotation order", "baoab_naive_order_wm"},
+                        {"seed: smallest error", "seed_wm_best_error"}});
 
     // Figures, drawn from the staged CSVs.
     const fs::path ecsv_path = out.path("errors.csv");
@@ -785,7 +844,7 @@ int main(int argc, char** argv) {
     for (size_t f = 0; f < nf; ++f) {
       const std::string& key = cfg.fields[f].key;
       Figure fig = error_figure(cfg.fields[f].world_model
-                                    ? "presets vs their limits; " + wm_conditions(cfg)
+                                    ? "presets vs their limits; " + wm_conditions(cfg, cfg.fields[f].model)
                                     : "presets (default variants) on " + fields[f]->name() +
                                           ", each against the system it converges to",
                                 ecsv_path);
@@ -819,9 +878,12 @@ int main(int argc, char** argv) {
       add_slopes(fig, h_ref, e_at("harmonic", "BAOAB", "hamiltonian") * 4);
       render(fig, out.path("drifts_" + sys));
     }
-    for (const std::string field : {"curl_multi", "world_model"}) {
-      Figure fig = error_figure(field == "world_model"
-                                    ? "BAOAB rotations vs hamiltonian; " + wm_conditions(cfg)
+    std::vector<std::string> rotation_fields = {"curl_multi"};
+    for (const FieldCase& fc : cfg.fields)
+      if (fc.world_model) rotation_fields.push_back(fc.key);
+    for (const std::string& field : rotation_fields) {
+      Figure fig = error_figure(is_world_model(field)
+                                    ? "BAOAB rotations vs hamiltonian; " + wm_conditions(cfg, field_case(field).model)
                                     : "BAOAB with each rotation variant (" + field + "), against the Hamiltonian model",
                                 ecsv_path);
       for (RotationVariant r : kRotations) {

@@ -16,7 +16,9 @@
 // reference's sign (alpha > 0) Phi decreases without bound toward the boundary and a frictionless
 // particle reaches the projection radius 0.99 within a few time units, after which H means nothing.
 //
-// Part 2 (world model, fixed chart weights and action). The design monitors
+// Part 2 (world models, fixed chart weights and action; every model of results/model/models.json
+// or --models, from the same start states: fields `world_model` and `world_model_design_sign` for
+// the default, the same with `_<model>` appended for the others). The design monitors
 // E = Phi_eff + 1/2 g_inv(z) |p|^2 (g_inv as in REFERENCE.md 4). Along the exact Hamiltonian flow
 //     dE/dt = g p . (grad Phi_eff - force) + g p . u,
 // so E changes through the mismatch between the force head and grad Phi_eff (REFERENCE.md 7.6) and
@@ -35,6 +37,7 @@
 #include "common/csv.hpp"
 #include "common/figure.hpp"
 #include "common/fit.hpp"
+#include "common/model_outputs.hpp"
 #include "common/output_dir.hpp"
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
@@ -80,7 +83,7 @@ struct Config {
   int per_decade = 20;          // recorded points per decade of steps
   double fit_decades = 2;       // growth exponent fitted over the last decades of t
   // World model.
-  std::string weights;
+  std::string models;           // default: every model of results/model/models.json
   int wm_batch = 4;
   long wm_steps = 100000;
   int wm_chart = -1;
@@ -105,7 +108,7 @@ struct Config {
         .value("speed", speed)
         .value("per_decade", per_decade)
         .value("fit_decades", fit_decades)
-        .weights("weights", weights)
+        .models("models", models)
         .value("wm_batch", wm_batch)
         .option("wm_steps", wm_steps, "steps per world-model run", CLI::PositiveNumber)
         .value("wm_chart", wm_chart)
@@ -363,32 +366,46 @@ int main(int argc, char** argv) {
       if (cfg.fields[f].key == cfg.h_scan_field) scan_field = f;
     if (scan_field == nf) throw InputError("energy_drift: h-scan field '" + cfg.h_scan_field + "' is not in the sweep");
 
-    const WorldModel<double> model = load_world_model(cfg.weights);
-    const ModelConfig& mc = model.config();
-    // Two world-model fields: as shipped, and with the analytic drive's sign flipped to the design
-    // text's description (the sum with hyperbolic-drive:alpha=-2 alpha_potential turns alpha dU into
-    // -alpha dU): the shipped drive ejects every frictionless trajectory to the projection radius.
-    const fits::FixedContextModelField<double> wm_model_field(
-        model, fits::chart_weights_row(mc.num_charts, cfg.wm_chart), Mat<double>::Constant(1, mc.action_width(), cfg.wm_action));
-    const fields::HyperbolicDriveField<double> flip(mc.latent_dim, -2.0 * mc.alpha_potential);
+    const std::vector<StudyModel> models = select_models(cfg.models);
+    const size_t nmod = models.size();
+    std::vector<WorldModel<double>> wmodels;  // filled before any field refers to one
+    for (const StudyModel& m : models) wmodels.push_back(load_world_model(m.weights.string()));
+    // Two fields per world model: as shipped, and with the analytic drive's sign flipped to the
+    // design text's description (the sum with hyperbolic-drive:alpha=-2 alpha_potential turns
+    // alpha dU into -alpha dU): the shipped drive ejects every frictionless trajectory to the
+    // projection radius.
+    std::vector<std::unique_ptr<fits::FixedContextModelField<double>>> model_fields;
+    std::vector<std::unique_ptr<fields::HyperbolicDriveField<double>>> flips;
     struct WmField {
-      std::string key;
+      std::string key;   // "world_model" or "world_model_design_sign", plus the model's suffix
+      std::string base;  // the key without the suffix
+      size_t model;      // index into models
       std::unique_ptr<Field<double>> field;
       const fields::AnalyticField<double>* extra;  // the analytic term added to the model, or null
     };
     std::vector<WmField> wm_fields;
-    {
+    for (size_t k = 0; k < nmod; ++k) {
+      const ModelConfig& mc = wmodels[k].config();
+      model_fields.push_back(std::make_unique<fits::FixedContextModelField<double>>(
+          wmodels[k], fits::chart_weights_row(mc.num_charts, cfg.wm_chart),
+          Mat<double>::Constant(1, mc.action_width(), cfg.wm_action)));
+      flips.push_back(std::make_unique<fields::HyperbolicDriveField<double>>(mc.latent_dim, -2.0 * mc.alpha_potential));
       // A non-owning view of a field, so the model field and the flip can be summed without copies.
       using View = ForwardingField<double>;  // a non-owning term of the sum
-      wm_fields.push_back({"world_model", std::make_unique<View>(wm_model_field), nullptr});
+      wm_fields.push_back({model_name_of(models[k], "world_model"), "world_model", k,
+                           std::make_unique<View>(*model_fields[k]), nullptr});
       std::vector<std::unique_ptr<Field<double>>> terms;
-      terms.push_back(std::make_unique<View>(wm_model_field));
-      terms.push_back(std::make_unique<View>(flip));
-      wm_fields.push_back({"world_model_design_sign", std::make_unique<fields::SumField<double>>(std::move(terms)), &flip});
+      terms.push_back(std::make_unique<View>(*model_fields[k]));
+      terms.push_back(std::make_unique<View>(*flips[k]));
+      wm_fields.push_back({model_name_of(models[k], "world_model_design_sign"), "world_model_design_sign", k,
+                           std::make_unique<fields::SumField<double>>(std::move(terms)), flips[k].get()});
     }
-    const Start wm_start = make_start(cfg.wm_batch, mc.latent_dim, cfg.wm_r_min, cfg.wm_r_max, cfg.wm_speed,
-                                      derive_seed(opt.seed, 1000));
-    const double wm_beta = mc.use_boris ? mc.beta_curl : 0.0;
+    const Start wm_start = make_start(cfg.wm_batch, wmodels.front().config().latent_dim, cfg.wm_r_min, cfg.wm_r_max,
+                                      cfg.wm_speed, derive_seed(opt.seed, 1000));
+    auto wm_beta = [&](const WmField& wf) {
+      const ModelConfig& mc = wmodels[wf.model].config();
+      return mc.use_boris ? mc.beta_curl : 0.0;
+    };
     const std::vector<Variant> wm_vars = {{"seed", find_preset("seed")->variants}, {"BAOAB", find_preset("BAOAB")->variants}};
 
     // Items: main sweep (field x variant), h-scan (preset defaults x h), world model (variant).
@@ -405,7 +422,7 @@ int main(int argc, char** argv) {
     for (double h : cfg.h_scan)
       for (size_t v = 0; v < n_presets; ++v) items.push_back({1, scan_field, v, h});
     for (size_t f = 0; f < wm_fields.size(); ++f)
-      for (size_t v = 0; v < wm_vars.size(); ++v) items.push_back({2, f, v, mc.dt});
+      for (size_t v = 0; v < wm_vars.size(); ++v) items.push_back({2, f, v, wmodels[wm_fields[f].model].config().dt});
     // The world-model runs are the longest: start them first.
     std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.part == 2 && b.part != 2; });
 
@@ -415,7 +432,8 @@ int main(int argc, char** argv) {
     parallel_for(items.size(), opt.threads, [&](size_t i) {
       const Item& it = items[i];
       if (it.part == 2)
-        wm[i] = run_world_model(wm_vars[it.var], *wm_fields[it.field].field, wm_start, it.h, cfg.wm_steps, wm_beta, cfg.per_decade,
+        wm[i] = run_world_model(wm_vars[it.var], *wm_fields[it.field].field, wm_start, it.h, cfg.wm_steps,
+                                wm_beta(wm_fields[it.field]), cfg.per_decade,
                                 cfg.wm_dense);
       else
         traces[i] = run_analytic(vars[it.var], *fields[it.field], starts[it.field], it.h,
@@ -424,7 +442,9 @@ int main(int argc, char** argv) {
     });
 
     OutputDir out(opt.out_dir);
-    const CsvHeader header = make_header(opt, table.json());
+    nlohmann::json config = table.json();
+    config["models"] = models_config(models);
+    const CsvHeader header = make_header(opt, config);
     CsvWriter ecsv(out.path("energy.csv"), header,
                    {"part", "field", "config", "preset", "h", "step", "t", "error_max", "error_mean", "envelope",
                     "error_force1.5_max", "r_max"});
@@ -474,11 +494,12 @@ int main(int argc, char** argv) {
 
     // World model: grad Phi at the recorded points and in the dense window (one Jet pass per batch
     // of stacked states), the relative mismatch, and the power balance.
-    const Mat<double> rw = fits::chart_weights_row(mc.num_charts, cfg.wm_chart);
-    const fields::HyperbolicDriveField<double> model_drive(mc.latent_dim, mc.alpha_potential);
     // grad of the total potential (Phi_eff plus the analytic extra term) and the total analytic drive.
     auto gradients = [&](const WmField& wf, const Mat<double>& Z, Mat<double>& grad, Mat<double>& drive) {
-      grad = fits::phi_eff_gradient(model, Z, rw);
+      const WorldModel<double>& model = wmodels[wf.model];
+      const ModelConfig& mc = model.config();
+      const fields::HyperbolicDriveField<double> model_drive(mc.latent_dim, mc.alpha_potential);
+      grad = fits::phi_eff_gradient(model, Z, fits::chart_weights_row(mc.num_charts, cfg.wm_chart));
       drive = model_drive.gradient(Z);
       if (wf.extra) grad += wf.extra->gradient(Z), drive += wf.extra->gradient(Z);
     };
@@ -493,11 +514,12 @@ int main(int argc, char** argv) {
              dense_mismatch = 0, dense_control = 0, dense_residual = 0;
       long clamp_events = 0, first_clamp = -1, first_nonfinite = -1;
     };
-    std::map<std::pair<std::string, std::string>, WmSummary> wms;  // (field, config)
+    std::map<std::pair<size_t, std::string>, WmSummary> wms;  // (index of the field in wm_fields, config)
     for (size_t i = 0; i < items.size(); ++i) {
       if (items[i].part != 2) continue;
       const WmTrace& tr = wm[i];
       const WmField& wf = wm_fields[items[i].field];
+      const ModelConfig& mc = wmodels[wf.model].config();
       const std::string label = wm_vars[items[i].var].label();
       const Index B = tr.E0.size();
       WmSummary ws;
@@ -559,7 +581,7 @@ int main(int argc, char** argv) {
         ws.dense_change = dE, ws.dense_mismatch = work_m, ws.dense_control = work_c;
       }
       ws.dense_residual = ws.dense_change - ws.dense_mismatch - ws.dense_control;
-      wms[{wf.key, label}] = ws;
+      wms[{items[i].field, label}] = ws;
       progress.advance();
     }
     wcsv.close();
@@ -604,9 +626,14 @@ int main(int argc, char** argv) {
     sum.add("h_scan_min", *std::min_element(cfg.h_scan.begin(), cfg.h_scan.end()), "smallest h of the h-scan", 3);
     sum.add("h_scan_max", *std::max_element(cfg.h_scan.begin(), cfg.h_scan.end()), "largest h of the h-scan", 3);
     sum.add("wm_batch", cfg.wm_batch, "initial conditions of the world-model runs");
-    sum.add("wm_h", mc.dt, "step of the world-model runs (the model's dt)", 3);
-    sum.add("wm_t_end", double(cfg.wm_steps) * mc.dt, "final time of the world-model runs", 3);
-    sum.add("wm_alpha", mc.alpha_potential, "the model's alpha_potential (analytic drive strength)", 3);
+    sum.add("models", nmod, "world models the study ran on");
+    for (size_t k = 0; k < nmod; ++k) {
+      const ModelConfig& mc = wmodels[k].config();
+      ModelSummary ms(sum, models[k]);
+      ms.add("wm_h", mc.dt, "step of the world-model runs (the model's dt)", 3);
+      ms.add("wm_t_end", double(cfg.wm_steps) * mc.dt, "final time of the world-model runs", 3);
+      ms.add("wm_alpha", mc.alpha_potential, "the model's alpha_potential (analytic drive strength)", 3);
+    }
     // The rotation variants, on the curl fields only.
     for (const auto& [rot, key] : {std::pair<std::string, std::string>{"BAOAB[rot=naive]", "baoab_naive"},
                                    {"BAOAB[rot=boris-reference]", "baoab_boris_reference"}}) {
@@ -629,27 +656,38 @@ int main(int argc, char** argv) {
     sum.add("seed_harmonic_force15_error_max", seed15,
             "seed: largest |H_1.5 - H_1.5(0)| on the harmonic field (H_1.5 = 1.5 Phi + kinetic)", 2);
     for (const auto& [key, ws] : wms) {
-      const auto& [field, label] = key;
-      const std::string k = std::string(field == "world_model" ? "wm" : "wm_flip") + (label == "seed" ? "_seed" : "_baoab");
-      const std::string what = label + " on " + field + ": ";
-      sum.add(k + "_energy_error_final", ws.E_err_final, what + "|E - E0| at the end (max over the batch)", 2);
-      sum.add(k + "_energy_error_max", ws.E_err_max, what + "largest finite |E - E0| along the run", 2);
-      sum.add(k + "_mismatch_rel", ws.mismatch_rel, what + "rms of |force - grad Phi_eff| / |force| before the first clamp", 2);
-      sum.add(k + "_mismatch_rel_learned", ws.mismatch_rel_learned,
+      const auto& [f, label] = key;
+      const WmField& wf = wm_fields[f];
+      const ModelConfig& mc = wmodels[wf.model].config();
+      ModelSummary msum(sum, models[wf.model]);  // the default model keeps its keys
+      const std::string k = std::string(wf.base == "world_model" ? "wm" : "wm_flip") + (label == "seed" ? "_seed" : "_baoab");
+      const std::string what = label + " on " + wf.key + ": ";
+      msum.add(k + "_energy_error_final", ws.E_err_final, what + "|E - E0| at the end (max over the batch)", 2);
+      msum.add(k + "_energy_error_max", ws.E_err_max, what + "largest finite |E - E0| along the run", 2);
+      msum.add(k + "_mismatch_rel", ws.mismatch_rel, what + "rms of |force - grad Phi_eff| / |force| before the first clamp", 2);
+      msum.add(k + "_mismatch_rel_learned", ws.mismatch_rel_learned,
               what + "rms of |force - grad Phi_eff| / |force - analytic drive| before the first clamp", 2);
-      sum.add(k + "_dense_change", ws.dense_change, what + "mean change of E over the dense window", 2);
-      sum.add(k + "_dense_mismatch_work", ws.dense_mismatch, what + "work of the force/gradient mismatch over the window", 2);
-      sum.add(k + "_dense_control_work", ws.dense_control, what + "work of the control over the window", 2);
-      sum.add(k + "_dense_residual", ws.dense_residual, what + "change of E not accounted for by the two works", 2);
-      sum.add(k + "_clamp_events", ws.clamp_events, what + "sample-steps at the projection radius 0.99");
-      sum.add(k + "_first_clamp_t", ws.first_clamp < 0 ? std::nan("") : double(ws.first_clamp) * mc.dt,
+      msum.add(k + "_dense_change", ws.dense_change, what + "mean change of E over the dense window", 2);
+      msum.add(k + "_dense_mismatch_work", ws.dense_mismatch, what + "work of the force/gradient mismatch over the window", 2);
+      msum.add(k + "_dense_control_work", ws.dense_control, what + "work of the control over the window", 2);
+      msum.add(k + "_dense_residual", ws.dense_residual, what + "change of E not accounted for by the two works", 2);
+      msum.add(k + "_clamp_events", ws.clamp_events, what + "sample-steps at the projection radius 0.99");
+      msum.add(k + "_first_clamp_t", ws.first_clamp < 0 ? std::nan("") : double(ws.first_clamp) * mc.dt,
               what + "time of the first sample at the projection radius (NaN: never)", 3);
-      sum.add(k + "_first_nonfinite_t", ws.first_nonfinite < 0 ? std::nan("") : double(ws.first_nonfinite) * mc.dt,
+      msum.add(k + "_first_nonfinite_t", ws.first_nonfinite < 0 ? std::nan("") : double(ws.first_nonfinite) * mc.dt,
               what + "time of the first non-finite energy (NaN: never)", 3);
     }
     sum.add("wm_steps", cfg.wm_steps, "steps per world-model run");
     sum.add("wm_dense_steps", cfg.wm_dense, "steps of the dense power-balance window");
     sum.write(out, header);
+    // The paper's side-by-side table of the world models (gamma = 0, T_c = 0, own dt).
+    write_models_table(out.path("table_models.csv"), header, sum, models,
+                       {{"mismatch |f - grad Phi| / |f|", "wm_baoab_mismatch_rel"},
+                        {"BAOAB max |E - E0|", "wm_baoab_energy_error_max"},
+                        {"seed max |E - E0|", "wm_seed_energy_error_max"},
+                        {"design sign: BAOAB max |E - E0|", "wm_flip_baoab_energy_error_max"},
+                        {"design sign: first clamp t", "wm_flip_baoab_first_clamp_t"}},
+                       2);
 
     // Figures.
     const fs::path e_csv = out.path("energy.csv");

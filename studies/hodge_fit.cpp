@@ -5,10 +5,12 @@
 //    (harmonic + two rotation fields), non-polynomial fields (the hyperbolic drive, a vortex,
 //    their sum), a harmonic field (uniform force) and a double well (Dirichlet and free
 //    potential), fitted at degrees 0..p_max; held-out fractions against the known ones.
-// 2. The shipped default model (D = 16): force head, kick (force - control) and learned part
-//    (force - alpha dU) at uniform chart weights and zero action, for a ladder of bases; the
-//    conservativity defect |force - grad Phi_eff| / |force| for uniform and one-hot chart weights;
-//    the reference's own Hodge diagnostic on rollouts of the same model, for comparison.
+// 2. Every listed world model (results/model/models.json, --models; D = 16): force head, kick
+//    (force - control) and learned part (force - alpha dU) at uniform chart weights and zero
+//    action, for a ladder of bases; the conservativity defect |force - grad Phi_eff| / |force| for
+//    uniform and one-hot chart weights; the reference's own Hodge diagnostic on rollouts of the
+//    same model, for comparison. Rows carry a `model` column; the default model keeps the summary
+//    keys it had alone, every other model's keys end in its name (common/model_outputs.hpp).
 // 3. Identification of gamma, alpha, beta_curl and the kick weight from seed-scheme trajectories
 //    with observation noise sigma, several noise draws each; and a misspecified model (BAOAB on
 //    seed data).
@@ -23,6 +25,8 @@
 #include <optional>
 
 #include "common/csv.hpp"
+#include "common/hodge_verdict.hpp"
+#include "common/model_outputs.hpp"
 #include "common/figure.hpp"
 #include "common/fit.hpp"
 #include "common/output_dir.hpp"
@@ -130,14 +134,10 @@ FitRow run_analytic(const AnalyticCase& ac, int degree, Index samples, std::uint
 // ---- 2. the model -----------------------------------------------------------------------------
 
 struct ModelItem {
+  size_t model;  // index into the run's models
   std::string part;
   int p, q;
 };
-
-std::vector<std::pair<int, int>> model_bases(bool quick) {
-  if (quick) return {{0, 0}, {1, 1}};
-  return {{0, 0}, {1, 0}, {2, 0}, {1, 1}, {2, 1}};
-}
 
 // The reference's Hodge diagnostic (REFERENCE.md 4 step 2) on rollouts of the model: its
 // harmonic ratio, identically zero up to rounding (7.3).
@@ -179,22 +179,22 @@ PhysicalParams ident_truth() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string weights;
-  Index samples = 2000, model_samples = 3000;
+  std::string model_names;
+  Index samples = 2000, model_samples = model_fit_samples(false);
   int max_degree = 6, replicas = 8;
   const StudyOptions opt = parse_cli(
       argc, argv, "hodge_fit",
       "Helmholtz-Hodge least-squares fits of analytic and learned force fields, the conservativity defect of "
       "the potential net, and parameter identification from trajectories.",
       [&](CLI::App& app) {
-        add_weights_option(app, weights);
+        add_models_option(app, model_names);
         app.add_option("--samples", samples, "fit points per analytic fit")->check(CLI::Range(50, 1000000));
         app.add_option("--model-samples", model_samples, "fit points per model fit")->check(CLI::Range(50, 1000000));
         app.add_option("--max-degree", max_degree, "largest analytic degree")->check(CLI::Range(1, 12));
         app.add_option("--replicas", replicas, "noise draws per identification noise level")->check(CLI::Range(1, 1000));
       });
   return guarded(opt.study, [&] {
-    if (opt.quick) samples = std::min<Index>(samples, 400), model_samples = std::min<Index>(model_samples, 300),
+    if (opt.quick) samples = std::min<Index>(samples, 400), model_samples = std::min<Index>(model_samples, model_fit_samples(true)),
                    max_degree = std::min(max_degree, 3), replicas = std::min(replicas, 2);
     register_test_fields<double>();
     const auto cases = analytic_cases();
@@ -202,19 +202,22 @@ int main(int argc, char** argv) {
     for (size_t c = 0; c < cases.size(); ++c)
       for (int p = 0; p <= max_degree; ++p) aitems.push_back({c, p});
 
-    std::vector<HodgeTarget> targets;
-    for (const std::string part : {"force", "kick", "learned"}) {
-      HodgeTargetSpec ts;
-      ts.field = "world-model";
-      ts.weights = weights;
-      ts.part = part;
-      targets.push_back(make_hodge_target(ts));
-    }
-    const WorldModel<double>& model = *targets.front().model;
-    const ModelConfig& mc = model.config();
+    const std::vector<StudyModel> models = select_models(model_names);
+    const size_t nm = models.size();
+    std::vector<std::vector<HodgeTarget>> targets(nm);  // [model][part]
+    for (size_t k = 0; k < nm; ++k)
+      for (const std::string part : {"force", "kick", "learned"}) {
+        HodgeTargetSpec ts;
+        ts.field = "world-model";
+        ts.weights = models[k].weights.string();
+        ts.part = part;
+        targets[k].push_back(make_hodge_target(ts));
+      }
+    auto config_of = [&](size_t k) -> const ModelConfig& { return targets[k].front().model->config(); };
     std::vector<ModelItem> mitems;
-    for (const HodgeTarget& t : targets)
-      for (auto [p, q] : model_bases(opt.quick)) mitems.push_back({t.spec.part, p, q});
+    for (size_t k = 0; k < nm; ++k)
+      for (const HodgeTarget& t : targets[k])
+        for (auto [p, q] : model_fit_bases(opt.quick)) mitems.push_back({k, t.spec.part, p, q});
 
     std::vector<IdentItem> iitems;
     const std::vector<double> sigmas = opt.quick ? std::vector<double>{0, 1e-3}
@@ -223,7 +226,7 @@ int main(int argc, char** argv) {
       for (int r = 0; r < (s == 0 ? 1 : replicas); ++r) iitems.push_back({"seed", s, r});
     iitems.push_back({"BAOAB", 0.0, 0});  // misspecified model on the same data
 
-    Progress bar("hodge_fit", aitems.size() + mitems.size() + iitems.size() + 2);
+    Progress bar("hodge_fit", aitems.size() + mitems.size() + iitems.size() + 2 * nm);
     // 1. analytic
     std::vector<std::optional<FitRow>> arows_opt(aitems.size());
     parallel_for(aitems.size(), opt.threads, [&](size_t i) {
@@ -234,12 +237,9 @@ int main(int argc, char** argv) {
     std::vector<std::optional<FitRow>> mrows_opt(mitems.size());
     parallel_for(mitems.size(), opt.threads, [&](size_t i) {
       const HodgeTarget* t = nullptr;
-      for (const HodgeTarget& x : targets)
+      for (const HodgeTarget& x : targets[mitems[i].model])
         if (x.spec.part == mitems[i].part) t = &x;
-      HodgeFitOptions o;
-      o.phi_degree = mitems[i].p, o.curl_degree = mitems[i].q;
-      o.samples = model_samples;
-      o.seed = derive_seed(opt.seed, 2);
+      const HodgeFitOptions o = model_fit_options(mitems[i].p, mitems[i].q, model_samples, derive_seed(opt.seed, 2));
       const auto t0 = std::chrono::steady_clock::now();
       mrows_opt[i].emplace(FitRow{fit_hodge(t->f, t->dim, o), unknown_fractions()});
       mrows_opt[i]->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -248,16 +248,23 @@ int main(int argc, char** argv) {
     std::vector<FitRow> arows, mrows;
     for (auto& r : arows_opt) arows.push_back(std::move(*r));
     for (auto& r : mrows_opt) mrows.push_back(std::move(*r));
-    // The defect at the held-out points of the model fits, for uniform and one-hot charts.
-    const Mat<double> zd = sample_ball(model_samples, mc.latent_dim, 0.9, derive_seed(opt.seed, 2), 1);
-    std::vector<ConservativityDefect> defects(size_t(mc.num_charts) + 1);
-    parallel_for(defects.size(), opt.threads, [&](size_t k) {
-      defects[k] = conservativity_defect(model, zd, chart_weights_row(mc.num_charts, int(k) - 1));
-    });
-    bar.advance();
-    const ReferenceDiagnostic ref = reference_diagnostic(model, opt.quick ? 8 : 32, opt.quick ? 4 : 16,
-                                                         derive_seed(opt.seed, 3));
-    bar.advance();
+    // The defect at the held-out points of the model fits, for uniform and one-hot charts, and the
+    // reference's diagnostic on rollouts, per model (every model sees the same points and seeds).
+    std::vector<std::vector<ConservativityDefect>> defects(nm);  // [model][uniform, chart 0, ...]
+    std::vector<ReferenceDiagnostic> refs(nm);
+    for (size_t k = 0; k < nm; ++k) {
+      const ModelConfig& mc = config_of(k);
+      const HodgeFitOptions o = model_fit_options(0, 0, model_samples, derive_seed(opt.seed, 2));
+      const Mat<double> zd = sample_ball(model_samples, mc.latent_dim, o.radius, o.seed, 1);
+      defects[k].resize(size_t(mc.num_charts) + 1);
+      parallel_for(defects[k].size(), opt.threads, [&](size_t c) {
+        defects[k][c] = conservativity_defect(*targets[k].front().model, zd, chart_weights_row(mc.num_charts, int(c) - 1));
+      });
+      bar.advance();
+      refs[k] = reference_diagnostic(*targets[k].front().model, opt.quick ? 8 : 32, opt.quick ? 4 : 16,
+                                     derive_seed(opt.seed, 3));
+      bar.advance();
+    }
     // 3. identification
     const Trajectories clean = simulate_trajectories(TrajectorySetup{}, ident_truth(), 0.0);
     std::vector<IdentifyResult> irows(iitems.size());
@@ -279,7 +286,7 @@ int main(int argc, char** argv) {
               {"replicas", replicas},
               {"radius", HodgeFitOptions{}.radius},
               {"ridge", HodgeFitOptions{}.ridge},
-              {"weights", fs::path(weights).lexically_proximate(source_dir()).string()},
+              {"models", models_config(models)},
               {"identification", {{"scheme", "seed"}, {"field", TrajectorySetup{}.field}, {"steps", TrajectorySetup{}.steps},
                                   {"particles", TrajectorySetup{}.particles}, {"dt", TrajectorySetup{}.dt}}}});
     const std::vector<std::string> fit_cols = {"phi_degree", "curl_degree", "phi_terms", "curl_terms", "parameters",
@@ -313,19 +320,20 @@ int main(int argc, char** argv) {
       csv.close();
     }
     {
-      std::vector<std::string> cols = {"part"};
+      std::vector<std::string> cols = {"model", "part"};
       cols.insert(cols.end(), fit_cols.begin(), fit_cols.end());
       CsvWriter csv(out.path("model.csv"), header, cols);
       CsvHeader th = header;
       th.extra.emplace_back("digits", "3");
       CsvWriter table(out.path("table_model.csv"), th,
-                      {"part", "phi degree", "curl degree", "coefficients", "conservative", "solenoidal", "residual"});
+                      {"model", "part", "phi degree", "curl degree", "coefficients", "conservative", "solenoidal", "residual"});
       for (size_t i = 0; i < mitems.size(); ++i) {
-        std::vector<Cell> row = {mitems[i].part};
+        const std::string& name = models[mitems[i].model].name;
+        std::vector<Cell> row = {name, mitems[i].part};
         for (Cell& c : fit_cells(mrows[i].fit)) row.push_back(std::move(c));
         csv.row(row);
         const HodgeFitResult& r = mrows[i].fit;
-        table.row({mitems[i].part, r.basis.phi_degree(), r.basis.curl_degree(), r.parameters, r.holdout.conservative,
+        table.row({name, mitems[i].part, r.basis.phi_degree(), r.basis.curl_degree(), r.parameters, r.holdout.conservative,
                    r.holdout.solenoidal, r.holdout.residual});
       }
       csv.close();
@@ -335,12 +343,14 @@ int main(int argc, char** argv) {
       CsvHeader th = header;
       th.extra.emplace_back("digits", "3");
       CsvWriter csv(out.path("table_defect.csv"), th,
-                    {"chart weights", "force rms", "learned rms", "mismatch rms", "defect", "defect of learned part"});
-      for (size_t k = 0; k < defects.size(); ++k) {
-        const ConservativityDefect& d = defects[k];
-        csv.row({k == 0 ? std::string("uniform") : "chart " + std::to_string(k - 1), d.force_rms, d.learned_rms,
-                 d.mismatch_rms, d.defect, d.defect_learned});
-      }
+                    {"model", "chart weights", "force rms", "learned rms", "mismatch rms", "defect",
+                     "defect of learned part"});
+      for (size_t m = 0; m < nm; ++m)
+        for (size_t k = 0; k < defects[m].size(); ++k) {
+          const ConservativityDefect& d = defects[m][k];
+          csv.row({models[m].name, k == 0 ? std::string("uniform") : "chart " + std::to_string(k - 1), d.force_rms,
+                   d.learned_rms, d.mismatch_rms, d.defect, d.defect_learned});
+        }
       csv.close();
     }
     {
@@ -388,9 +398,9 @@ int main(int argc, char** argv) {
         if (cases[aitems[i].c].key == key && aitems[i].degree == degree) return arows[i];
       throw std::logic_error("hodge_fit: missing analytic item " + key);
     };
-    auto model_row = [&](const std::string& part, int p, int q) -> const HodgeFitResult& {
+    auto model_fit_of = [&](size_t m, const std::string& part, int p, int q) -> const HodgeFitResult& {
       for (size_t i = 0; i < mitems.size(); ++i)
-        if (mitems[i].part == part && mitems[i].p == p && mitems[i].q == q) return mrows[i].fit;
+        if (mitems[i].model == m && mitems[i].part == part && mitems[i].p == p && mitems[i].q == q) return mrows[i].fit;
       throw std::logic_error("hodge_fit: missing model item " + part);
     };
     double exact_err = 0;
@@ -426,37 +436,53 @@ int main(int argc, char** argv) {
     s.add("doublewell_free_residual", analytic_row("doublewell_free", max_degree).fit.holdout.residual,
           "double well, free potential: held-out residual at max degree", 2);
 
-    const auto [bp, bq] = model_bases(opt.quick).back();
-    const auto [sp, sq] = model_bases(opt.quick).front();
+    const auto [bp, bq] = model_fit_bases(opt.quick).back();
+    const auto [sp, sq] = model_fit_bases(opt.quick).front();
     s.add("model_samples", model_samples, "fit points (and held-out points) per model fit", 4);
-    s.add("model_dim", mc.latent_dim, "latent dimension of the model", 2);
-    for (const std::string part : {"force", "kick", "learned"}) {
-      const HodgeFitResult& r = model_row(part, bp, bq);
-      s.add("model_" + part + "_conservative", r.holdout.conservative, "model " + part + ": held-out conservative fraction, largest basis");
-      s.add("model_" + part + "_solenoidal", r.holdout.solenoidal, "model " + part + ": held-out solenoidal fraction, largest basis");
-      s.add("model_" + part + "_residual", r.holdout.residual, "model " + part + ": held-out residual fraction, largest basis");
-      s.add("model_" + part + "_fit_residual", r.fit.residual, "model " + part + ": in-sample residual fraction, largest basis");
-      s.add("model_" + part + "_residual_smallest", model_row(part, sp, sq).holdout.residual,
-            "model " + part + ": held-out residual fraction, smallest basis");
-    }
-    const HodgeFitResult& big = model_row("learned", bp, bq);
     s.add("model_phi_degree", bp, "potential degree of the largest model basis", 2);
     s.add("model_curl_degree", bq, "stream-function degree of the largest model basis", 2);
-    s.add("model_parameters", big.parameters, "coefficients of the largest model basis", 5);
-    s.add("model_residual_rows", big.residuals, "Jacobian rows of a model fit (samples x D)", 6);
-    s.add("model_nnz_per_row", big.nonzeros_per_row, "structural nonzeros per Jacobian row, largest model basis", 4);
-      s.add("model_iterations", big.iterations, "Levenberg-Marquardt iterations of the largest model fit", 2);
-    s.add("defect", defects[0].defect, "conservativity defect |force - grad Phi_eff| / |force|, uniform chart weights");
-    s.add("defect_learned", defects[0].defect_learned, "the same relative to the learned part force - alpha dU");
-    double dmin = INFINITY, dmax = 0;
-    for (size_t k = 1; k < defects.size(); ++k)
-      dmin = std::min(dmin, defects[k].defect_learned), dmax = std::max(dmax, defects[k].defect_learned);
-    s.add("defect_learned_min_chart", dmin, "smallest learned-part defect over one-hot chart weights");
-    s.add("defect_learned_max_chart", dmax, "largest learned-part defect over one-hot chart weights");
-    s.add("learned_share", defects[0].learned_rms / defects[0].force_rms, "|force - alpha dU| / |force|, uniform charts");
-    s.add("reference_harmonic_mean", ref.harmonic_mean, "the reference's harmonic ratio on rollouts: mean", 2);
-    s.add("reference_harmonic_max", ref.harmonic_max, "the reference's harmonic ratio on rollouts: max", 2);
-    s.add("reference_solenoidal_mean", ref.solenoidal_mean, "the reference's solenoidal ratio on rollouts: mean");
+    s.add("models", nm, "world models fitted");
+    // The paper's side-by-side table of the models (largest basis, uniform charts).
+    CsvHeader mth = header;
+    mth.extra.emplace_back("digits", "3");
+    CsvWriter models_table(out.path("table_models.csv"), mth,
+                           {"model", "learned share", "force: conservative", "force: solenoidal", "force: residual",
+                            "learned: conservative", "defect", "reference harmonic max"});
+    for (size_t m = 0; m < nm; ++m) {
+      ModelSummary ms(s, models[m]);
+      const std::vector<ConservativityDefect>& dm = defects[m];
+      ms.add("model_dim", config_of(m).latent_dim, "latent dimension of the model", 2);
+      for (const std::string part : {"force", "kick", "learned"}) {
+        const HodgeFitResult& r = model_fit_of(m, part, bp, bq);
+        ms.add("model_" + part + "_conservative", r.holdout.conservative, "model " + part + ": held-out conservative fraction, largest basis");
+        ms.add("model_" + part + "_solenoidal", r.holdout.solenoidal, "model " + part + ": held-out solenoidal fraction, largest basis");
+        ms.add("model_" + part + "_residual", r.holdout.residual, "model " + part + ": held-out residual fraction, largest basis");
+        ms.add("model_" + part + "_fit_residual", r.fit.residual, "model " + part + ": in-sample residual fraction, largest basis");
+        ms.add("model_" + part + "_residual_smallest", model_fit_of(m, part, sp, sq).holdout.residual,
+               "model " + part + ": held-out residual fraction, smallest basis");
+      }
+      const HodgeFitResult& big = model_fit_of(m, "learned", bp, bq);
+      ms.add("model_parameters", big.parameters, "coefficients of the largest model basis", 5);
+      ms.add("model_residual_rows", big.residuals, "Jacobian rows of a model fit (samples x D)", 6);
+      ms.add("model_nnz_per_row", big.nonzeros_per_row, "structural nonzeros per Jacobian row, largest model basis", 4);
+      ms.add("model_iterations", big.iterations, "Levenberg-Marquardt iterations of the largest model fit", 2);
+      ms.add("defect", dm[0].defect, "conservativity defect |force - grad Phi_eff| / |force|, uniform chart weights");
+      ms.add("defect_learned", dm[0].defect_learned, "the same relative to the learned part force - alpha dU");
+      double dmin = INFINITY, dmax = 0;
+      for (size_t k = 1; k < dm.size(); ++k)
+        dmin = std::min(dmin, dm[k].defect_learned), dmax = std::max(dmax, dm[k].defect_learned);
+      ms.add("defect_learned_min_chart", dmin, "smallest learned-part defect over one-hot chart weights");
+      ms.add("defect_learned_max_chart", dmax, "largest learned-part defect over one-hot chart weights");
+      ms.add("learned_share", dm[0].learned_rms / dm[0].force_rms, "|force - alpha dU| / |force|, uniform charts");
+      ms.add("reference_harmonic_mean", refs[m].harmonic_mean, "the reference's harmonic ratio on rollouts: mean", 2);
+      ms.add("reference_harmonic_max", refs[m].harmonic_max, "the reference's harmonic ratio on rollouts: max", 2);
+      ms.add("reference_solenoidal_mean", refs[m].solenoidal_mean, "the reference's solenoidal ratio on rollouts: mean");
+      const HodgeFitResult& force = model_fit_of(m, "force", bp, bq);
+      models_table.row({models[m].name, dm[0].learned_rms / dm[0].force_rms, force.holdout.conservative,
+                        force.holdout.solenoidal, force.holdout.residual, big.holdout.conservative, dm[0].defect,
+                        refs[m].harmonic_max});
+    }
+    models_table.close();
 
     double nf_err = 0, seed_kick = kNaN, mis_kick = kNaN, mis_gamma = kNaN;
     for (size_t i = 0; i < iitems.size(); ++i) {
@@ -501,16 +527,21 @@ int main(int argc, char** argv) {
     fe.series.push_back({acsv, "degree", "error_conservative", {{"case", "mixed"}}, "", "drive + vortex: conservative"});
     fe.series.push_back({acsv, "degree", "error_solenoidal", {{"case", "mixed"}}, "", "drive + vortex: solenoidal"});
     render(fe, out.path("known_fractions"));
+    // One figure per model (six series each; overlaid, twelve would not be legible).
     const auto mcsv = out.path("model.csv");
-    Figure fm{"Default model (D = " + std::to_string(mc.latent_dim) + "): held-out fractions against basis size",
-              {"coefficients", "", true, 100.0, 40000.0}, {"fraction of |f|", "", false, 0.0, std::nullopt}, {}, {},
-              "center right"};
-    for (const auto& [part, label] : std::vector<std::pair<std::string, std::string>>{{"force", "force head"}, {"learned", "learned part"}}) {
-      fm.series.push_back({mcsv, "parameters", "holdout_conservative", {{"part", part}}, "", label + ": conservative", Style::points});
-      fm.series.push_back({mcsv, "parameters", "holdout_solenoidal", {{"part", part}}, "", label + ": solenoidal", Style::points});
-      fm.series.push_back({mcsv, "parameters", "holdout_residual", {{"part", part}}, "", label + ": residual", Style::points});
+    for (size_t m = 0; m < nm; ++m) {
+      Figure fm{"Model " + models[m].name + " (D = " + std::to_string(config_of(m).latent_dim) +
+                    "): held-out fractions against basis size",
+                {"coefficients", "", true, 100.0, 40000.0}, {"fraction of |f|", "", false, 0.0, std::nullopt}, {}, {},
+                "center right"};
+      for (const auto& [part, label] : std::vector<std::pair<std::string, std::string>>{{"force", "force head"}, {"learned", "learned part"}}) {
+        const std::vector<std::pair<std::string, std::string>> where = {model_row(models[m]), {"part", part}};
+        fm.series.push_back({mcsv, "parameters", "holdout_conservative", where, "", label + ": conservative", Style::points});
+        fm.series.push_back({mcsv, "parameters", "holdout_solenoidal", where, "", label + ": solenoidal", Style::points});
+        fm.series.push_back({mcsv, "parameters", "holdout_residual", where, "", label + ": residual", Style::points});
+      }
+      render(fm, out.path(model_name_of(models[m], "model_fractions")));
     }
-    render(fm, out.path("model_fractions"));
     if (!noise_rows.empty()) {
       const auto ncsv = out.path("identification_noise.csv");
       Figure fi{"Identification from seed-scheme trajectories: error against observation noise",

@@ -10,8 +10,10 @@
 // | |p+| - |p-| | / |p-| of every variant and its distance from the exact flow exp(2T) p, max and
 // mean over random (T, p) samples; log-log slopes fitted in a window above rounding.
 //
-// Part 2 (world model): the shipped default model's rollouts (conditional jumps included) with
-// each variant in the R sub-step, for the model's beta_curl and larger couplings; every R
+// Part 2 (world models): every listed model's rollouts (results/model/models.json, --models;
+// conditional jumps included) with each variant in the R sub-step, for the model's beta_curl and
+// smaller couplings, the same starts and draws for every model; rows carry a `model` column, and
+// the default model keeps the summary keys and figure it had alone (common/model_outputs.hpp). Every R
 // sub-step records |T| and the relative change of |p| across it: an observer of cwm::rollout()'s
 // R sub-steps (integrators/step_observer.hpp), so what is measured is the model's own step.
 #include <algorithm>
@@ -22,6 +24,7 @@
 
 #include "common/config_table.hpp"
 #include "common/csv.hpp"
+#include "common/model_outputs.hpp"
 #include "common/figure.hpp"
 #include "common/output_dir.hpp"
 #include "common/parallel.hpp"
@@ -53,7 +56,7 @@ struct Config {
   int samples = 64;                   // random (T, p) pairs per (D, field)
   double fit_lo = 3e-3, fit_hi = 0.1; // slope window in |T|
   double fit_floor = 1e-13;           // errors below this are rounding, not order
-  std::string weights;                // default: the shipped model (study_cli.hpp)
+  std::string models;                 // default: every model of results/model/models.json
   int model_batch = 16, model_horizon = 10;
   double model_radius = 0.9;          // start radii uniform in [0, model_radius)
   std::vector<double> beta_scales = {1e-4, 1e-3, 1e-2, 1e-1, 1};  // multiples of the model's beta_curl
@@ -69,7 +72,7 @@ struct Config {
         .value("fit_lo", fit_lo)
         .value("fit_hi", fit_hi)
         .value("fit_floor", fit_floor)
-        .weights("weights", weights)
+        .models("models", models)
         .option("model_batch", model_batch, "rollouts per model run", CLI::PositiveNumber)
         .option("model_horizon", model_horizon, "horizon H of each rollout", CLI::PositiveNumber)
         .value("model_radius", model_radius)
@@ -269,17 +272,24 @@ int main(int argc, char** argv) {
     }
     if (std::find(cfg.beta_scales.begin(), cfg.beta_scales.end(), 1.0) == cfg.beta_scales.end())
       throw InputError("rotation: the beta_curl multipliers must include 1 (the model's own coupling)");
-    const WorldModel<double> model = load_world_model(cfg.weights);
-    const ModelConfig& mc = model.config();
-    if (!mc.use_boris) throw InputError("rotation: the model " + cfg.weights + " has no curl field (use_boris false)");
+    const std::vector<StudyModel> models = select_models(cfg.models);
+    std::vector<WorldModel<double>> wms;
+    for (const StudyModel& m : models) {
+      wms.push_back(load_world_model(m.weights.string()));
+      if (!wms.back().config().use_boris)
+        throw InputError("rotation: the model " + m.name + " has no curl field (use_boris false)");
+    }
+    const size_t nmod = models.size();
 
     OutputDir out(opt.out_dir);
-    const CsvHeader header = make_header(opt, table.json());
+    nlohmann::json config = table.json();
+    config["models"] = models_config(models);
+    const CsvHeader header = make_header(opt, config);
     const std::vector<double> grid = log_grid(cfg.t_min, cfg.t_max, cfg.per_decade);
     const std::vector<FieldKind> kinds = {FieldKind::SinglePlane, FieldKind::MultiPlane};
     const size_t n_items = cfg.dims.size() * kinds.size() * cfg.samples;
-    const size_t n_model = cfg.beta_scales.size() * kVariants.size();
-    Progress progress("rotation", n_items + n_model);
+    const size_t n_model = cfg.beta_scales.size() * kVariants.size();  // runs per model
+    Progress progress("rotation", n_items + nmod * n_model);
 
     // Part 1: every sample on its own seed; aggregated after the parallel loop, in a fixed order.
     std::vector<SampleErrors> samples(n_items);
@@ -359,42 +369,46 @@ int main(int argc, char** argv) {
       tab.close();
     }
 
-    // Part 2: the world model. One rollout per (beta scale, variant), the same starts and noise.
-    const RolloutInputs in = sample_rollout_inputs(mc, cfg.model_batch, cfg.model_horizon, cfg.model_radius,
-                                         derive_seed(opt.seed, 1u << 20));
+    // Part 2: the world models. One rollout per (model, beta scale, variant), the same starts and
+    // noise for all (the models share their configuration's shapes; inputs from the first).
+    const RolloutInputs in = sample_rollout_inputs(wms.front().config(), cfg.model_batch, cfg.model_horizon,
+                                                   cfg.model_radius, derive_seed(opt.seed, 1u << 20));
     const std::uint64_t noise_seed = derive_seed(opt.seed, (1u << 20) + 1);
-    std::vector<std::vector<RotationEvent>> runs(n_model);
-    parallel_for(n_model, opt.threads, [&](size_t i) {
+    std::vector<std::vector<RotationEvent>> runs(nmod * n_model);  // [model * n_model + i]
+    parallel_for(nmod * n_model, opt.threads, [&](size_t j) {
+      const WorldModel<double>& model = wms[j / n_model];
+      const size_t i = j % n_model;
       StepParams par = reference_step_params(model);
       par.beta_curl *= cfg.beta_scales[i / nv];
       par.rotation = kVariants[i % nv];
-      runs[i] = recorded_rollout(model, in, par, noise_seed);
+      runs[j] = recorded_rollout(model, in, par, noise_seed);
       progress.advance();
     });
 
     CsvWriter ev(out.path("model_events.csv"), header,
-                 {"beta_curl", "beta_scale", "variant", "t", "substep", "sample", "T_norm", "norm_error"});
+                 {"model", "beta_curl", "beta_scale", "variant", "t", "substep", "sample", "T_norm", "norm_error"});
     CsvWriter ms(out.path("model.csv"), header,
-                 {"beta_curl", "beta_scale", "variant", "events", "T_norm_median", "T_norm_max", "norm_error_max",
-                  "norm_error_mean"});
+                 {"model", "beta_curl", "beta_scale", "variant", "events", "T_norm_median", "T_norm_max",
+                  "norm_error_max", "norm_error_mean"});
     struct ModelStats {
       double T_median = 0, T_max = 0, err_max = 0, err_mean = 0;
     };
-    std::map<std::pair<size_t, std::string>, ModelStats> model_stats;
-    for (size_t i = 0; i < n_model; ++i) {
-      const double scale = cfg.beta_scales[i / nv], beta = mc.beta_curl * scale;
+    std::vector<std::map<std::pair<size_t, std::string>, ModelStats>> model_stats(nmod);  // [model]
+    for (size_t j = 0; j < nmod * n_model; ++j) {
+      const size_t k = j / n_model, i = j % n_model;
+      const double scale = cfg.beta_scales[i / nv], beta = wms[k].config().beta_curl * scale;
       const std::string vname = to_string(kVariants[i % nv]);
       std::vector<double> Ts;
       double emax = 0, emean = 0;
-      for (const RotationEvent& e : runs[i]) {
-        ev.row({beta, scale, vname, e.t, e.s, e.b, e.T_norm, e.norm_error});
+      for (const RotationEvent& e : runs[j]) {
+        ev.row({models[k].name, beta, scale, vname, e.t, e.s, e.b, e.T_norm, e.norm_error});
         Ts.push_back(e.T_norm);
         emax = std::max(emax, e.norm_error);
-        emean += e.norm_error / double(runs[i].size());
+        emean += e.norm_error / double(runs[j].size());
       }
       std::sort(Ts.begin(), Ts.end());
-      ms.row({beta, scale, vname, Ts.size(), Ts[Ts.size() / 2], Ts.back(), emax, emean});
-      model_stats[{i / nv, vname}] = {Ts[Ts.size() / 2], Ts.back(), emax, emean};
+      ms.row({models[k].name, beta, scale, vname, Ts.size(), Ts[Ts.size() / 2], Ts.back(), emax, emean});
+      model_stats[k][{i / nv, vname}] = {Ts[Ts.size() / 2], Ts.back(), emax, emean};
     }
     ev.close();
     ms.close();
@@ -477,27 +491,47 @@ int main(int argc, char** argv) {
     // The model's own coupling (multiplier 1) and the smallest multiplier.
     const size_t own = std::find(cfg.beta_scales.begin(), cfg.beta_scales.end(), 1.0) - cfg.beta_scales.begin();
     const size_t small = std::min_element(cfg.beta_scales.begin(), cfg.beta_scales.end()) - cfg.beta_scales.begin();
-    sum.add("model_beta_curl", mc.beta_curl, "beta_curl of the model");
-    sum.add("model_events", runs[0].size(), "R sub-steps (sample x step) per model run");
-    sum.add("model_t_median", model_stats.at({own, "boris-reference"}).T_median,
-            "median |T| of the R sub-steps in the model's rollouts at its own beta_curl");
-    sum.add("model_t_max", model_stats.at({own, "boris-reference"}).T_max,
-            "largest |T| of any R sub-step in the model's rollouts at its own beta_curl");
     sum.add("model_small_beta_scale", cfg.beta_scales[small], "smallest beta_curl multiplier of the model runs");
-    sum.add("model_small_t_max", model_stats.at({small, "boris-reference"}).T_max,
-            "largest |T| in the model's rollouts at the smallest beta_curl multiplier");
-    for (RotationVariant v : kVariants) {
-      std::string key = to_string(v);
-      std::replace(key.begin(), key.end(), '-', '_');
-      const ModelStats& o = model_stats.at({own, to_string(v)});
-      sum.add("model_" + key + "_max_error", o.err_max,
-              to_string(v) + " max norm error over the model's rollouts at its own beta_curl");
-      sum.add("model_" + key + "_mean_error", o.err_mean,
-              to_string(v) + " mean norm error over the model's rollouts at its own beta_curl");
-      sum.add("model_small_" + key + "_max_error", model_stats.at({small, to_string(v)}).err_max,
-              to_string(v) + " max norm error in the model's rollouts at the smallest beta_curl multiplier");
+    sum.add("models", nmod, "world models the study ran on");
+    for (size_t k = 0; k < nmod; ++k) {
+      ModelSummary mod(sum, models[k]);
+      const auto& stats = model_stats[k];
+      mod.add("model_beta_curl", wms[k].config().beta_curl, "beta_curl of the model");
+      mod.add("model_events", runs[k * n_model].size(), "R sub-steps (sample x step) per model run");
+      mod.add("model_t_median", stats.at({own, "boris-reference"}).T_median,
+              "median |T| of the R sub-steps in the model's rollouts at its own beta_curl");
+      mod.add("model_t_max", stats.at({own, "boris-reference"}).T_max,
+              "largest |T| of any R sub-step in the model's rollouts at its own beta_curl");
+      mod.add("model_small_t_max", stats.at({small, "boris-reference"}).T_max,
+              "largest |T| in the model's rollouts at the smallest beta_curl multiplier");
+      for (RotationVariant v : kVariants) {
+        std::string key = to_string(v);
+        std::replace(key.begin(), key.end(), '-', '_');
+        const ModelStats& o = stats.at({own, to_string(v)});
+        mod.add("model_" + key + "_max_error", o.err_max,
+                to_string(v) + " max norm error over the model's rollouts at its own beta_curl");
+        mod.add("model_" + key + "_mean_error", o.err_mean,
+                to_string(v) + " mean norm error over the model's rollouts at its own beta_curl");
+        mod.add("model_small_" + key + "_max_error", stats.at({small, to_string(v)}).err_max,
+                to_string(v) + " max norm error in the model's rollouts at the smallest beta_curl multiplier");
+      }
     }
     sum.write(out, header);
+    {
+      // The paper's side-by-side table of the models at their own coupling.
+      CsvHeader th = header;
+      th.extra.emplace_back("digits", "3");
+      CsvWriter tab(out.path("table_models.csv"), th,
+                    {"model", "beta_curl", "median |T|", "max |T|", "boris-reference max error", "Cayley max error",
+                     "naive max error"});
+      for (size_t k = 0; k < nmod; ++k) {
+        const auto& st = model_stats[k];
+        tab.row({models[k].name, wms[k].config().beta_curl, st.at({own, "boris-reference"}).T_median,
+                 st.at({own, "boris-reference"}).T_max, st.at({own, "boris-reference"}).err_max,
+                 st.at({own, "cayley"}).err_max, st.at({own, "naive"}).err_max});
+      }
+      tab.close();
+    }
 
     // Figures, drawn from the staged CSVs.
     const fs::path syn_csv = out.path("synthetic.csv"), ev_csv = out.path("model_events.csv");
@@ -506,9 +540,11 @@ int main(int argc, char** argv) {
     render(dimension_figure(syn_csv, cfg.dims, RotationVariant::Boris), out.path("boris_dimension"));
     render(dimension_figure(syn_csv, cfg.dims, RotationVariant::BorisReference), out.path("boris_reference_dimension"));
     render(flow_error_figure(syn_csv, Dref), out.path("flow_error"));
-    {
+    // One figure per model (up to one point series per variant each): model_norm_error for the
+    // default, model_norm_error_<model> for the others, on the same axes.
+    for (size_t k = 0; k < nmod; ++k) {
       Figure f;
-      f.title = "norm error across the R sub-step in the world model's rollouts";
+      f.title = "norm error across the R sub-step in the rollouts of model " + models[k].name;
       f.x = {"field strength |T| of the sub-step (Frobenius)", "1", true, {}, {}};
       f.y = {"relative norm error ||p+| - |p-|| / |p-|", "1", true, {}, {}};
       for (RotationVariant v : kVariants) {
@@ -516,10 +552,10 @@ int main(int argc, char** argv) {
         bool any = false;
         for (size_t i = 0; i < n_model; ++i)
           if (kVariants[i % nv] == v)
-            for (const auto& e : runs[i]) any = any || e.norm_error > 0;
+            for (const auto& e : runs[k * n_model + i]) any = any || e.norm_error > 0;
         if (any)
-          f.series.push_back({ev_csv, "T_norm", "norm_error", {{"variant", to_string(v)}}, "", "model, " + to_string(v),
-                              Style::points});
+          f.series.push_back({ev_csv, "T_norm", "norm_error", {model_row(models[k]), {"variant", to_string(v)}}, "",
+                              "model, " + to_string(v), Style::points});
       }
       f.series.push_back({syn_csv, "T_norm", "norm_error_max",
                           {{"dim", std::to_string(Dref)}, {"field", "multi-plane"}, {"variant", "boris-reference"}},
@@ -527,7 +563,7 @@ int main(int argc, char** argv) {
       f.series.push_back({syn_csv, "T_norm", "norm_error_max",
                           {{"dim", std::to_string(Dref)}, {"field", "multi-plane"}, {"variant", "naive"}}, "",
                           "synthetic max, naive, D = " + std::to_string(Dref), Style::lines});
-      render(f, out.path("model_norm_error"));
+      render(f, out.path(model_name_of(models[k], "model_norm_error")));
     }
     for (const auto& name : out.commit()) std::cout << (opt.out_dir / name).string() << '\n';
   });

@@ -1,6 +1,7 @@
 // Smoke test of the convergence, energy_drift and sampling studies: each runs with --quick into a
 // scratch --out-dir, writes its files, and its headline numbers are finite; a second run with
-// another --threads reproduces every CSV byte for byte.
+// another --threads reproduces every CSV byte for byte. Convergence and energy_drift run on every
+// listed world model: each has its fields (`world_model<suffix>`), summary keys and figures.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "common/csv.hpp"
+#include "common/model_outputs.hpp"
 #include "common/summary.hpp"
 #include "studies/study_test_support.hpp"
 
@@ -27,31 +29,49 @@ struct StudyCase {
   std::vector<std::string> files;     // must exist after the run (figures: the stem, .png and .svg checked)
   std::vector<std::string> figures;
   std::vector<std::string> headline;  // summary keys that must be finite numbers
+  // Per world model (model_outputs.hpp): CSV files whose `field` column holds
+  // model_name_of(model, field) for every listed model, and summary keys / figure stems that
+  // exist under model_name_of(model, name).
+  std::vector<std::pair<std::string, std::string>> model_fields;  // (csv, field base)
+  std::vector<std::string> model_keys;
+  std::vector<std::string> model_figures;
 };
 
 const std::vector<StudyCase>& cases() {
   static const std::vector<StudyCase> c = {
       {"convergence",
-       {"summary.csv", "errors.csv", "orders.csv", "references.csv", "table_orders.csv", "table_rotation_orders.csv"},
+       {"summary.csv", "errors.csv", "orders.csv", "references.csv", "table_orders.csv", "table_rotation_orders.csv",
+        "table_models.csv"},
        {"presets_harmonic", "presets_world_model", "seed_systems", "drifts_hamiltonian", "drifts_stated",
         "rotations_curl_multi", "rotations_world_model"},
        {"baoab_order", "aboba_order", "obabo_order", "babo_order", "vv_order", "baoab_strang_order", "baoab_wm_order",
         "seed_exact_order", "seed_geodesic_order", "baoab_seed_drift_order", "baoab_naive_order_curl",
-        "seed_best_error", "reference_floor"}},
+        "seed_best_error", "reference_floor"},
+       {{"orders.csv", "world_model"}, {"errors.csv", "world_model"}, {"table_orders.csv", ""}},
+       {"baoab_wm_order", "wm_beta_curl", "seed_wm_best_error", "wm_own_curl_rate"},
+       {"presets_world_model", "rotations_world_model"}},
       {"energy_drift",
-       {"summary.csv", "energy.csv", "growth.csv", "h_scaling.csv", "world_model.csv", "world_model_power.csv"},
+       {"summary.csv", "energy.csv", "growth.csv", "h_scaling.csv", "world_model.csv", "world_model_power.csv",
+        "table_models.csv"},
        {"envelope_harmonic", "variants_curl_multi", "energy_error", "h_scaling", "energy_world_model",
         "energy_world_model_design_sign", "power_world_model_design_sign"},
        {"baoab_envelope", "baoab_growth", "seed_envelope", "aboba_envelope", "baoab_h_slope", "wm_flip_baoab_energy_error_max",
         "wm_flip_baoab_mismatch_rel", "wm_flip_baoab_dense_change", "wm_flip_baoab_dense_control_work",
-        "wm_flip_baoab_dense_mismatch_work", "wm_baoab_mismatch_rel"}},
+        "wm_flip_baoab_dense_mismatch_work", "wm_baoab_mismatch_rel"},
+       {{"world_model.csv", "world_model"}, {"world_model.csv", "world_model_design_sign"},
+        {"world_model_power.csv", "world_model"}},
+       {"wm_baoab_mismatch_rel", "wm_flip_baoab_energy_error_max", "wm_seed_energy_error_final", "wm_h"},
+       {"energy_world_model", "power_world_model_design_sign"}},
       {"sampling",
        {"summary.csv", "flat.csv", "flat_replicas.csv", "flat_exact.csv", "ball.csv", "ball_replicas.csv",
         "ball_histogram.csv", "ball_exact_density.csv", "table_flat.csv"},
        {"flat_x2", "flat_T_kin", "flat_T_conf", "ball_rho2", "ball_T_kin", "ball_T_conf", "radial_density", "ball_tv"},
        {"closed_form_vs_lyapunov", "flat_max_z_score", "flat_baoab_x2_rel_error_max", "flat_seed_x2_rel_error_max",
         "flat_aboba_tkin_max", "ball_rho2_exact", "ball_baoab_rho2_rel_error_max", "ball_seed_tconf_max",
-        "ball_obabo_tv_hist"}},
+        "ball_obabo_tv_hist"},
+       {},
+       {},
+       {}},
   };
   return c;
 }
@@ -99,6 +119,24 @@ TEST_P(S2Smoke, QuickRunWritesFilesWithFiniteHeadlinesAndIsThreadIndependent) {
     double v = 0;
     ASSERT_TRUE(cwm::study::parse_double(values[k], v)) << c.name << ": " << k << " = '" << values[k] << "'";
     EXPECT_TRUE(std::isfinite(v)) << c.name << ": " << k << " = " << values[k];
+  }
+
+  // Every listed world model (at least two) has its fields, keys and figures. table_orders.csv
+  // (base "") has a column per world-model field instead.
+  const std::vector<cwm::study::StudyModel> models = cwm::study::listed_models();
+  if (!c.model_keys.empty()) {
+    ASSERT_GE(models.size(), 2u) << "results/model/models.json lists fewer than two models";
+  }
+  for (const cwm::study::StudyModel& m : models) {
+    for (const auto& [csv, base] : c.model_fields) {
+      const CsvTable t = CsvTable::read(one / csv);
+      if (base.empty()) EXPECT_TRUE(t.has_column(cwm::study::model_name_of(m, "world_model"))) << c.name << ": " << csv;
+      else EXPECT_GT(t.where("field", cwm::study::model_name_of(m, base)).rows(), 0u)
+          << c.name << ": " << csv << " has no rows of field " << cwm::study::model_name_of(m, base);
+    }
+    for (const std::string& k : c.model_keys) EXPECT_TRUE(values.count(cwm::study::model_name_of(m, k))) << c.name << ": no key " << cwm::study::model_name_of(m, k);
+    for (const std::string& f : c.model_figures)
+      EXPECT_TRUE(fs::exists(one / (cwm::study::model_name_of(m, f) + ".png"))) << c.name << ": no figure " << cwm::study::model_name_of(m, f);
   }
 
   // Every CSV is the same with two threads: the work split decides when items run, never what they compute.

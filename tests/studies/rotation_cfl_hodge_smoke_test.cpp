@@ -1,6 +1,7 @@
 // Smoke tests of the studies rotation, cfl and hodge: each runs with --quick into a scratch
 // directory, writes its CSVs, figures and summary, every headline number is finite, and the
-// output does not depend on --threads (byte-identical CSVs).
+// output does not depend on --threads (byte-identical CSVs), and every listed world model has its
+// rows (the `model` column), its summary keys and its figures.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "common/csv.hpp"
+#include "common/model_outputs.hpp"
 #include "common/summary.hpp"
 #include "studies/study_test_support.hpp"
 
@@ -40,25 +42,40 @@ struct Expected {
   std::vector<std::string> csvs;     // besides summary.csv
   std::vector<std::string> figures;  // stems: <stem>.png and <stem>.svg
   std::vector<std::string> keys;     // summary keys that must be present
+  // Per world model (model_outputs.hpp): CSVs whose `model` column names every listed model,
+  // summary keys and figure stems that exist under model_name_of(model, name) for each.
+  std::vector<std::string> model_csvs;
+  std::vector<std::string> model_keys;
+  std::vector<std::string> model_figures;
 };
 
 const std::vector<Expected>& expected() {
   static const std::vector<Expected> e = {
       {"rotation",
-       {"synthetic.csv", "slopes.csv", "table_orders.csv", "model.csv", "model_events.csv"},
+       {"synthetic.csv", "slopes.csv", "table_orders.csv", "model.csv", "model_events.csv", "table_models.csv"},
        {"norm_error_multi_plane", "norm_error_single_plane", "boris_dimension", "boris_reference_dimension",
         "flow_error", "model_norm_error"},
        {"boris_reference_slope_multi", "naive_slope", "cayley_max_error", "model_t_max",
-        "boris_tan_single_flow_max_error", "model_boris_tan_max_error"}},
+        "boris_tan_single_flow_max_error", "model_boris_tan_max_error"},
+       {"model.csv", "model_events.csv", "table_models.csv"},
+       {"model_t_median", "model_t_max", "model_boris_reference_max_error", "model_cayley_max_error"},
+       {"model_norm_error"}},
       {"cfl",
-       {"cells.csv"},
+       {"cells.csv", "table_models.csv"},
        {"clamped_vs_h_interior", "clamped_vs_h_near", "clamped_vs_r0", "boundary_gap", "step_over_l", "hyp_step_over_l"},
        {"blow_up_max", "left_ball_max", "step_over_l_max_all", "hyp_step_over_l_max_all", "clamped_interior_all",
-        "clamped_interior_none", "recompute_diff"}},
+        "clamped_interior_none", "recompute_diff"},
+       {"cells.csv", "table_models.csv"},
+       {"blow_up_max", "kick_over_fmax_max", "clamped_default_interior", "recompute_diff"},
+       {"clamped_vs_h_interior", "step_over_l", "hyp_step_over_l"}},
       {"hodge",
-       {"steps.csv", "by_t.csv", "conservativity.csv", "table_diagnostic.csv"},
+       {"steps.csv", "by_t.csv", "conservativity.csv", "table_diagnostic.csv", "table_verdict.csv"},
        {"harmonic_ratio", "ratios"},
-       {"harmonic_max", "harmonic_max_float", "hodge_loss", "defect", "solenoidal_mean"}},
+       {"harmonic_max", "harmonic_max_float", "hodge_loss", "defect", "solenoidal_mean", "certified_unhealthy"},
+       {"steps.csv", "by_t.csv", "conservativity.csv", "table_diagnostic.csv", "table_verdict.csv"},
+       {"harmonic_max", "conservative_mean", "solenoidal_mean", "defect", "reference_healthy", "decomposition_conservative",
+        "decomposition_defect", "decomposition_healthy"},
+       {}},
   };
   return e;
 }
@@ -110,6 +127,21 @@ TEST_P(StudySmoke, QuickRunWritesFilesWithFiniteHeadlinesIndependentOfThreads) {
   for (const auto& key : e.keys)
     EXPECT_TRUE(std::any_of(summary.begin(), summary.end(), [&](const SummaryEntry& s) { return s.key == key; }))
         << e.study << ": summary has no key " << key;
+
+  // Every listed model (at least the default and one other) has its rows, keys and figures.
+  const std::vector<StudyModel> models = listed_models();
+  ASSERT_GE(models.size(), 2u) << "results/model/models.json lists fewer than two models";
+  for (const StudyModel& m : models) {
+    for (const auto& f : e.model_csvs)
+      EXPECT_GT(CsvTable::read(one / f).where("model", m.name).rows(), 0u) << e.study << ": " << f << " has no rows of model " << m.name;
+    for (const auto& key : e.model_keys) {
+      const std::string k = model_name_of(m, key);
+      EXPECT_TRUE(std::any_of(summary.begin(), summary.end(), [&](const SummaryEntry& s) { return s.key == k; }))
+          << e.study << ": summary has no key " << k;
+    }
+    for (const auto& stem : e.model_figures)
+      EXPECT_TRUE(fs::exists(one / (model_name_of(m, stem) + ".png"))) << e.study << ": no figure " << model_name_of(m, stem);
+  }
 }
 
 std::string name_of(const ::testing::TestParamInfo<Expected>& info) { return info.param.study; }
