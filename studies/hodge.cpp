@@ -1,5 +1,13 @@
-// hodge: the reference's Hodge diagnostic on the shipped default model, and what a real
-// Helmholtz-Hodge decomposition of its forces would need (REFERENCE.md 4 step 2, 7.3, 7.6).
+// hodge: the reference's Hodge diagnostic on every listed world model (results/model/models.json,
+// --models), and what a real Helmholtz-Hodge decomposition of their forces would need
+// (REFERENCE.md 4 step 2, 7.3, 7.6). Rows carry a `model` column; the default model keeps the
+// summary keys it had alone (common/model_outputs.hpp).
+//
+// Verdicts (issue 14): the design's "healthy" bands (common/hodge_verdict.hpp) applied to the
+// reference diagnostic's ratios and to hodge_fit's decomposition of the same model's force head
+// (hodge_fit's largest basis at hodge_fit's points, so the numbers are that study's), side by side
+// in table_verdict.csv; certified_unhealthy counts the models the first certifies and the second
+// does not.
 //
 // At every R sub-step the reference forms f_sol = (p+ - p-) / h, "decomposes"
 // (total, cons, sol) = (force + f_sol, force, f_sol) and reports harmonic = total - cons - sol.
