@@ -1,7 +1,11 @@
-// A scratch directory per test, removed afterwards (tests of the study plumbing write files).
+// A scratch directory per test, removed afterwards (tests of the study plumbing write files),
+// and running a study executable from a smoke test.
 #pragma once
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <cstdlib>
 
 #include <filesystem>
 #include <fstream>
@@ -36,6 +40,21 @@ inline std::string slurp(const std::filesystem::path& p) {
 inline void spit(const std::filesystem::path& p, const std::string& text) {
   std::ofstream out(p, std::ios::binary);
   out << text;
+}
+
+// A study executable of the build tree.
+inline std::filesystem::path study_executable(const std::string& name) {
+  return std::filesystem::path(CWM_BINARY_DIR) / "studies" / name;
+}
+
+// Runs `<study> <args>` with stdout into <log>.out and stderr into <log>.err; returns its exit
+// status (-1 if it did not exit normally).
+inline int run_study(const std::string& study, const std::string& args, const std::filesystem::path& log) {
+  std::ostringstream cmd;  // an ostringstream: GCC 12 warns falsely (-Wrestrict) on "'" + std::string
+  cmd << '\'' << study_executable(study).string() << "' " << args << " >'" << log.string() << ".out' 2>'"
+      << log.string() << ".err' </dev/null";
+  const int status = std::system(cmd.str().c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 }  // namespace cwm::study::testing
