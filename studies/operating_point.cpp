@@ -602,18 +602,20 @@ int main(int argc, char** argv) {
               r.model.name + ": median distance the reference moves over the rollout's horizon", 3);
       sum.add(k + "deployed_displacement_horizon", r.deployed_displacement_horizon,
               r.model.name + ": median distance the deployed step moves over the rollout's horizon", 3);
-      // Inside the deployed step.
-      sum.add(k + "t_q50", quantile(r.inside.T, 0.5), r.model.name + ": median |T| of the deployed R sub-steps", 3);
-      sum.add(k + "t_q05", quantile(r.inside.T, 0.05), r.model.name + ": 5% quantile of |T|", 3);
-      sum.add(k + "t_max", quantile(r.inside.T, 1.0), r.model.name + ": largest |T|", 3);
-      sum.add(k + "kick_factor_q50", quantile(r.inside.kick_factor, 0.5),
+      // Inside the deployed step. A model without a curl has no R sub-steps (|T| = 0), one with
+      // min_length 0 no squashing (factor 1, ratio 0).
+      auto q_or = [](const std::vector<double>& v, double q, double none) { return v.empty() ? none : quantile(v, q); };
+      sum.add(k + "t_q50", q_or(r.inside.T, 0.5, 0), r.model.name + ": median |T| of the deployed R sub-steps", 3);
+      sum.add(k + "t_q05", q_or(r.inside.T, 0.05, 0), r.model.name + ": 5% quantile of |T|", 3);
+      sum.add(k + "t_max", q_or(r.inside.T, 1.0, 0), r.model.name + ": largest |T|", 3);
+      sum.add(k + "kick_factor_q50", q_or(r.inside.kick_factor, 0.5, 1),
               r.model.name + ": median factor psi_Fmax scales the kick by", 3);
-      sum.add(k + "kick_over_fmax_q50", quantile(r.inside.kick_ratio, 0.5),
+      sum.add(k + "kick_over_fmax_q50", q_or(r.inside.kick_ratio, 0.5, 0),
               r.model.name + ": median raw kick |force - control| / F_max", 3);
-      sum.add(k + "kick_factor_min", quantile(r.inside.kick_factor, 0.0), r.model.name + ": smallest kick factor", 3);
-      sum.add(k + "drift_factor_q50", quantile(r.inside.drift_factor, 0.5),
+      sum.add(k + "kick_factor_min", q_or(r.inside.kick_factor, 0.0, 1), r.model.name + ": smallest kick factor", 3);
+      sum.add(k + "drift_factor_q50", q_or(r.inside.drift_factor, 0.5, 1),
               r.model.name + ": median factor psi_Valg scales the drift velocity by", 3);
-      sum.add(k + "drift_factor_min", quantile(r.inside.drift_factor, 0.0), r.model.name + ": smallest drift factor", 3);
+      sum.add(k + "drift_factor_min", q_or(r.inside.drift_factor, 0.0, 1), r.model.name + ": smallest drift factor", 3);
       // Errors of the deployed step, and what remains with every departure off.
       for (const std::string& kind : kCheckpoints) {
         const ErrorStats e = error_at(r, kDeployed, h0, kind), s = error_at(r, kSplitting, h0, kind);
@@ -624,6 +626,9 @@ int main(int argc, char** argv) {
       }
       sum.add(k + "error_step_h_min", error_at(r, kDeployed, cfg.hs.front(), "step").median,
               r.model.name + ": deployed step, median one-step error at the smallest h", 2);
+      const StepConfig eps_off{kDeployed.kept & ~(1u << kEps)};
+      sum.add(k + "error_step_h_min_without_eps", error_at(r, eps_off, cfg.hs.front(), "step").median,
+              r.model.name + ": one-step error at the smallest h with the reference epsilons alone off", 2);
       sum.add(k + "error_horizon_h_min", error_at(r, kDeployed, cfg.hs.front(), "horizon").median,
               r.model.name + ": deployed step, median horizon error at the smallest h", 2);
       sum.add(k + "splitting_error_horizon_h_min", error_at(r, kSplitting, cfg.hs.front(), "horizon").median,
@@ -664,7 +669,7 @@ int main(int argc, char** argv) {
         sum.add(k + "asymptotic_" + name, Index(asymptotic[name]),
                 r.model.name + ": 1 if " + name + "'s horizon error falls like a power of h at the finest h", 1);
       }
-      const bool meaningful = quantile(r.inside.T, 1.0) < 1;
+      const bool meaningful = q_or(r.inside.T, 1.0, 0) < 1;
       sum.add(k + "rotation_meaningful", Index(meaningful), r.model.name + ": 1 if every |T| < 1 at the operating point", 1);
       sum.add(k + "continuous_limit", Index(asymptotic["splitting"] && meaningful),
               r.model.name + ": 1 if the step's splitting approximates the continuous model at h0 (|T| < 1 and asymptotic)", 1);
