@@ -546,9 +546,12 @@ int main(int argc, char** argv) {
           }
       w.close();
     }
-    // The contributions: each departure off alone, and cumulatively, at h0.
+    // The contributions: each departure off alone, and cumulatively, at h0. Three digits: the
+    // medians over the batch are not more certain than that, the references far more.
     {
-      CsvWriter w(out.path("table_contributions.csv"), header,
+      CsvHeader th = header;
+      th.extra.emplace_back("digits", "3");
+      CsvWriter w(out.path("table_contributions.csv"), th,
                   {"model", "departure off", "one-step error (alone)", "horizon error (alone)", "horizon error (cumulative)"});
       for (const ModelResult& r : results) {
         const double h0 = r.config.dt;
