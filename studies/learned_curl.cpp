@@ -65,7 +65,7 @@ struct Config {
   int eval_sequences = 256;                // the first sequences of the default data (the trainer's eval subset)
   std::vector<double> scales = {0,   0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0,
                                 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9, 2.0};
-  std::vector<double> small_scales = {1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2};  // the log-spaced end near 0
+  std::vector<double> small_scales = {1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2};  // the log-spaced end near 0
   // A chosen subset of the rotation variants: the reference's and the two orthogonal maps the
   // training sweep trains with (the others have no backward pass).
   std::vector<std::string> scan_rotations = {"boris-reference", "cayley", "exp"};
@@ -656,6 +656,9 @@ int main(int argc, char** argv) {
         g.series.push_back({sc, "s", "geodesic", {{"model", lm.info.name}, {"rotation", to_string(v)}}, "", to_string(v),
                             Style::linespoints});
       render(g, out.path("scan_geodesic_" + mk));
+      g.title = lm.info.name + ": geodesic loss with the curl scaled by s (s > 0, log scale)";
+      g.x.log = true;  // gnuplot leaves out the s = 0 rows on a log axis
+      render(g, out.path("scan_geodesic_log_" + mk));
       Figure t;
       t.title = lm.info.name + ": Phase-2 loss terms with the curl scaled by s (boris-reference)";
       t.x = g.x;
