@@ -1,7 +1,6 @@
 #include "train/instruments.hpp"
 
 #include "losses/terms.hpp"
-#include "model/rollout.hpp"
 
 namespace cwm::train {
 
@@ -11,10 +10,8 @@ std::vector<std::pair<std::string, double>> Instruments::named() const {
           {"hodge_harm", hodge_harm}, {"mean_momentum", mean_momentum}};
 }
 
-Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise) {
-  validate_phase2_batch(batch, m.config());
-  const Index D = m.config().latent_dim, K = m.config().num_charts;
-  const RolloutOutput<double> o = rollout(m, batch.z0, batch.actions, batch.rw0, noise);
+Instruments instruments_of(const RolloutOutput<double>& o, const Phase2Batch& batch, const ModelConfig& c) {
+  const Index D = c.latent_dim, K = c.num_charts;
   const Index B = o.B, H = o.H;
   Instruments r;
   r.geodesic = loss::geodesic(o.z_trajectory, batch.z_targets, D);
@@ -26,6 +23,12 @@ Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch&
   r.hodge_harm = o.hodge_harmonic_ratio.mean();
   r.mean_momentum = geom::norms(loss::flatten_steps(o.momenta, D)).sum() / double(B * H);
   return r;
+}
+
+Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise,
+                                 std::optional<StepParams> par) {
+  validate_phase2_batch(batch, m.config());
+  return instruments_of(rollout(m, batch.z0, batch.actions, batch.rw0, noise, seed_scheme(), par), batch, m.config());
 }
 
 }  // namespace cwm::train

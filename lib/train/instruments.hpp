@@ -4,11 +4,13 @@
 // ratios) and how large the momenta are. The trainer evaluates them after every epoch on a fixed
 // subset with a fixed noise seed, so that epochs are comparable.
 #pragma once
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "integrators/noise.hpp"
 #include "losses/phase2.hpp"
+#include "model/rollout.hpp"
 #include "model/world_model.hpp"
 
 namespace cwm::train {
@@ -25,6 +27,11 @@ struct Instruments {
   std::vector<std::pair<std::string, double>> named() const;
 };
 
-Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise);
+// The instruments of a rollout `o` of `batch` by a model with configuration `c`.
+Instruments instruments_of(const RolloutOutput<double>& o, const Phase2Batch& batch, const ModelConfig& c);
+
+// One forward rollout (step parameters `par`, the model's reference ones by default) and its instruments.
+Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise,
+                                 std::optional<StepParams> par = std::nullopt);
 
 }  // namespace cwm::train
