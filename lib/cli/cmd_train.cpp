@@ -24,8 +24,8 @@ std::string stem_of(const std::string& path) {
 
 std::function<int()> add_train(CLI::App& app) {
   struct Opts {
-    std::string data, config, init, out, resume, checkpoint, log, loss_config, reference_version, mode = "rollout";
-    int epochs = 0;
+    std::string data, config, init, out, resume, checkpoint, log, eval_log, loss_config, reference_version, mode = "rollout";
+    int epochs = 0, eval_every = 0;
     Index batch = 32;
     double lr = 1e-3, clip = 1.0;
     uint64_t seed = 0;
@@ -55,10 +55,15 @@ std::function<int()> add_train(CLI::App& app) {
   s->add_option("--loss-config", o->loss_config, "loss weights JSON (default: the reference's)");
   s->add_option("--clip", o->clip, "gradient-norm clipping threshold (0: none)")->capture_default_str();
   s->add_option("--eval-sequences", o->eval_sequences, "sequences in the per-epoch instrument subset")->capture_default_str();
+  auto* eval_every = s->add_option("--eval-every", o->eval_every,
+                                   "evaluation log: loss terms, instruments and curl instruments on the instrument subset "
+                                   "at step 0, every N optimiser steps and the last step (rollout mode)");
+  s->add_option("--eval-log", o->eval_log, "evaluation log CSV (default with --eval-every: <out stem>.eval.csv)");
   s->add_flag("--no-progress", o->no_progress, "never draw the progress bar");
   s->add_flag("--quiet", o->quiet, "no per-epoch lines on stdout");
-  return [o] {
+  return [o, eval_every] {
     if (!o->resume.empty() && !o->init.empty()) throw InputError("--resume and --init are exclusive (a checkpoint holds the weights)");
+    if (!o->eval_log.empty() && eval_every->count() == 0) throw InputError("--eval-log needs --eval-every N");
     ModelConfig c = config_for_new_model(o->config, o->reference_version);
     train::TrainOptions t;
     t.mode = train::parse_train_mode(o->mode);
@@ -72,6 +77,11 @@ std::function<int()> add_train(CLI::App& app) {
     const std::string stem = stem_of(o->out);
     t.checkpoint_path = o->checkpoint.empty() ? stem + ".ckpt.safetensors" : o->checkpoint;
     t.log_path = o->log.empty() ? stem + ".train.csv" : o->log;
+    if (eval_every->count() > 0) {
+      t.eval_every = o->eval_every;
+      t.eval_log_path = o->eval_log.empty() ? stem + ".eval.csv" : o->eval_log;
+      t.eval_log_provenance = {{"cwm", CWM_VERSION}, {"config", to_json_text(c)}};
+    }
     t.progress = !o->no_progress && train::stderr_is_terminal();
     // Everything is validated before the first step: data, shapes against the model, options.
     const data::LatentDataset ds = data::read_latent_dataset(o->data);

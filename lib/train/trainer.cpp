@@ -16,6 +16,7 @@
 #include "model/world_model.hpp"
 #include "train/batch_order.hpp"
 #include "train/checkpoint.hpp"
+#include "train/eval_log.hpp"
 #include "train/progress_bar.hpp"
 #include "train/training_log.hpp"
 
@@ -47,6 +48,11 @@ void check_options(const TrainOptions& o, const data::LatentDataset& ds) {
   if (o.batch < 1) throw InputError("--batch must be >= 1");
   if (o.eval_sequences < 1) throw InputError("the evaluation subset needs at least one sequence");
   if (o.mode == TrainMode::Rollout && ds.T < 2) throw InputError("rollout training needs sequences of length >= 2");
+  if (o.eval_every != 0 || !o.eval_log_path.empty()) {
+    if (o.eval_every < 1) throw InputError("--eval-every must be >= 1 (got " + std::to_string(o.eval_every) + ")");
+    if (o.eval_log_path.empty()) throw InputError("--eval-every needs an evaluation log file (--eval-log)");
+    if (o.mode != TrainMode::Rollout) throw InputError("the evaluation log measures the Phase-2 rollout: it needs --mode rollout");
+  }
 }
 
 nlohmann::json run_identity(const TrainOptions& o, const data::LatentDataset& ds) {
@@ -113,14 +119,37 @@ double term_of(const LossResult& L, const std::string& name) {
   return it->second;
 }
 
+std::optional<EvalLog> open_eval_log(const Session& s) {
+  const TrainOptions& o = s.o;
+  if (o.eval_log_path.empty()) return std::nullopt;
+  EvalLogSettings e;
+  e.every = o.eval_every, e.path = o.eval_log_path, e.seed = o.seed, e.loss = o.loss;
+  e.terms = train_terms(o.mode);
+  e.step_params = reference_step_params(s.model);
+  e.steps_per_epoch = (s.ds.S + o.batch - 1) / o.batch;
+  e.provenance = {{"log", "cwm train evaluation"},
+                  {"run", s.state.run.dump()},
+                  {"eval_every", std::to_string(o.eval_every)},
+                  {"eval_noise", "PhiloxNoise(seed ^ 0x6576616c75617465), restarted for every row"},
+                  {"steps_per_epoch", std::to_string(e.steps_per_epoch)}};
+  e.provenance.insert(e.provenance.end(), o.eval_log_provenance.begin(), o.eval_log_provenance.end());
+  return EvalLog(std::move(e), long(s.adam.steps()));
+}
+
 TrainResult run(Session& s, std::ostream* out) {
   const TrainOptions& o = s.o;
   const data::LatentDataset& ds = s.ds;
   TrainResult result;
+  std::optional<EvalLog> eval_log = open_eval_log(s);
   std::optional<TrainingLog> log;
-  if (!o.log_path.empty())
-    log = s.state.epochs_done == 0 ? TrainingLog::create(o.log_path, log_columns(o.mode))
-                                   : TrainingLog::resume(o.log_path, log_columns(o.mode), s.state.epochs_done);
+  try {
+    if (!o.log_path.empty())
+      log = s.state.epochs_done == 0 ? TrainingLog::create(o.log_path, log_columns(o.mode))
+                                     : TrainingLog::resume(o.log_path, log_columns(o.mode), s.state.epochs_done);
+  } catch (...) {
+    if (eval_log) eval_log->discard_if_fresh();  // no partial output when the run cannot start
+    throw;
+  }
   ProgressBar bar(o.progress);
   Gradients grad(s.model.config(), s.model.params());
   if (s.state.epochs_done == 0) {
@@ -140,6 +169,7 @@ TrainResult run(Session& s, std::ostream* out) {
       for (const auto& [name, v] : result.initial->named()) *out << " " << name << " " << short_number(v);
       *out << "\n" << std::flush;
     }
+    if (eval_log) eval_log->record_unless_done(0, s.model, s.eval_batch);
   }
   // One bar over the whole run (its ETA is the run's), erased while an epoch's line is printed.
   const int first_epoch = s.state.epochs_done + 1;
@@ -174,6 +204,7 @@ TrainResult run(Session& s, std::ostream* out) {
                                  "; the last checkpoint is epoch " + std::to_string(s.state.epochs_done));
       }
       s.model.prepare();
+      if (eval_log) eval_log->after_step(long(s.adam.steps()), s.model, s.eval_batch);
       const double w = double(rows.size());
       for (const std::string& t : train_terms(o.mode)) rec.train[t] += w * term_of(L, t);
       weight += w;
@@ -198,6 +229,7 @@ TrainResult run(Session& s, std::ostream* out) {
     if (out) print_epoch(*out, rec, o.epochs, o.mode);
     result.epochs.push_back(std::move(rec));
   }
+  if (eval_log) eval_log->record_unless_done(long(s.adam.steps()), s.model, s.eval_batch);
   result.params = s.model.params();
   return result;
 }

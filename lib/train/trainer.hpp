@@ -12,7 +12,8 @@
 //   diffusion mode: diffusion_loss_and_grad on data::diffusion_batch (deterministic).
 // After every epoch: the instruments (train/instruments.hpp) on the first eval_sequences
 // sequences with PhiloxNoise(seed ^ kEvalNoiseKey) restarted each time; a checkpoint; one CSV
-// row; one printed line. A fresh run also evaluates and logs the instruments of its initial model
+// row; one printed line. With eval_every > 0 the evaluation log (train/eval_log.hpp) measures the
+// same subset with the same noise every eval_every optimiser steps, without changing the run. A fresh run also evaluates and logs the instruments of its initial model
 // (centers bound) as epoch 0, the reference point of the run. A non-finite loss or gradient
 // stops the run with an error before the step is applied (the last checkpoint stays valid).
 #pragma once
@@ -29,6 +30,7 @@
 #include "model/params.hpp"
 #include "train/adam.hpp"
 #include "train/instruments.hpp"
+#include "train/training_log.hpp"
 
 namespace cwm::train {
 
@@ -48,6 +50,9 @@ struct TrainOptions {
   Index eval_sequences = 256;  // size of the instrument subset (the first sequences)
   std::string checkpoint_path; // "" : no checkpoints
   std::string log_path;        // "" : no CSV
+  int eval_every = 0;          // > 0: the evaluation log every eval_every optimiser steps (rollout mode)
+  std::string eval_log_path;   // its file (required with eval_every)
+  LogProvenance eval_log_provenance;  // `# key: value` lines it adds to the trainer's (toolkit version, config)
   bool progress = false;       // draw a progress bar on stderr
 };
 

@@ -27,25 +27,52 @@ std::string format_number(double x) {
   return std::string(buf.data(), r.ptr);
 }
 
-TrainingLog TrainingLog::create(const std::string& path, std::vector<std::string> columns) {
-  io::write_file_atomic(path, join(columns) + "\n");
+namespace {
+// The provenance lines and the header line, as written.
+std::string head_text(const std::vector<std::string>& columns, const LogProvenance& provenance) {
+  std::string s;
+  for (const auto& [key, value] : provenance) s += "# " + key + ": " + value + "\n";
+  return s + join(columns) + "\n";
+}
+
+// Rewrites `in` (positioned after its head) to `path` with the rows keep() accepts.
+void keep_rows(std::ifstream& in, const std::string& path, std::string kept, const std::function<bool(double)>& keep) {
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() && keep(std::strtod(line.c_str(), nullptr))) kept += line + "\n";
+  io::write_file_atomic(path, kept);
+}
+}  // namespace
+
+TrainingLog TrainingLog::create(const std::string& path, std::vector<std::string> columns, const LogProvenance& provenance) {
+  io::write_file_atomic(path, head_text(columns, provenance));
   return TrainingLog(path, std::move(columns));
 }
 
 TrainingLog TrainingLog::resume(const std::string& path, std::vector<std::string> columns, long last_epoch) {
   std::ifstream in(path);
   if (!in) return create(path, std::move(columns));
-  std::string header, line, kept;
+  std::string header;
   std::getline(in, header);
   if (header != join(columns))
     throw InputError(path + ": the training log's columns differ from this run's (is it the log of another run?)");
-  kept = header + "\n";
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    const long epoch = std::strtol(line.c_str(), nullptr, 10);
-    if (epoch <= last_epoch) kept += line + "\n";
+  keep_rows(in, path, header + "\n", [&](double epoch) { return epoch <= double(last_epoch); });
+  return TrainingLog(path, std::move(columns));
+}
+
+TrainingLog TrainingLog::continue_existing(const std::string& path, std::vector<std::string> columns,
+                                           const LogProvenance& provenance, const std::function<bool(double)>& keep) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": no log to continue (the resumed run must continue the log of its first part)");
+  const std::string expected = head_text(columns, provenance);
+  std::string head;
+  for (size_t lines = provenance.size() + 1, k = 0; k < lines; ++k) {
+    std::string line;
+    if (!std::getline(in, line)) break;
+    head += line + "\n";
   }
-  io::write_file_atomic(path, kept);
+  if (head != expected)
+    throw InputError(path + ": the log's provenance or columns differ from this run's (is it the log of another run?)");
+  keep_rows(in, path, head, keep);
   return TrainingLog(path, std::move(columns));
 }
 
