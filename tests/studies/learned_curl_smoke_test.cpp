@@ -46,22 +46,24 @@ class LearnedCurlSmoke : public ::testing::Test {
     nlohmann::json c = nlohmann::json::parse(in);
     c["d_model"] = 8;
     spit(dir_ / "tiny.config.json", c.dump());
-    const std::string cwm = "'" + (kBinary / "lib/cwm").string() + "'";
-    ASSERT_EQ(run(cwm + " make-data --teacher 'hyperbolic-drive:alpha=0.5+harmonic:omega=2+multiplane-curl:s=2' --config '" +
-                  (dir_ / "tiny.config.json").string() + "' --sequences 32 --length 3 --seed 5 --quiet --out '" +
-                  (dir_ / "data.safetensors").string() + "'"),
-              0);
+    // Commands built with an ostringstream: GCC 12 warns falsely (-Wrestrict) on "'" + std::string.
+    const std::string cwm = (kBinary / "lib/cwm").string(), config = (dir_ / "tiny.config.json").string(),
+                      data = (dir_ / "data.safetensors").string();
+    std::ostringstream make;
+    make << '\'' << cwm << "' make-data --teacher 'hyperbolic-drive:alpha=0.5+harmonic:omega=2+multiplane-curl:s=2' --config '"
+         << config << "' --sequences 32 --length 3 --seed 5 --quiet --out '" << data << '\'';
+    ASSERT_EQ(run(make.str()), 0);
     std::string manifest = "run,config,d_model,rotation,temperature,w_curl,seed,epochs,steps,eval_every,weights\n";
     const std::vector<std::pair<std::string, int>> runs = {{"tiny-ref", 1}, {"tiny-ref", 2}, {"tiny-cmp", 1}};
-    for (const auto& [config, seed] : runs) {
-      const std::string name = config + "-s" + std::to_string(seed);
-      const fs::path r = dir_ / "runs" / name;
-      ASSERT_EQ(run(cwm + " train --data '" + (dir_ / "data.safetensors").string() + "' --config '" +
-                    (dir_ / "tiny.config.json").string() + "' --mode rollout --epochs 1 --batch 8 --lr 0.003 --clip 1 --seed " +
-                    std::to_string(seed) + " --eval-every 2 --eval-log '" + r.string() + ".eval.csv' --log '" + r.string() +
-                    ".train.csv' --out '" + (dir_ / (name + ".safetensors")).string() + "' > /dev/null"),
-                0);
-      manifest += name + "," + config + ",8,boris-reference,0.1,0," + std::to_string(seed) + ",1,4,2,\n";
+    for (const auto& [name_of_config, seed] : runs) {
+      const std::string name = name_of_config + "-s" + std::to_string(seed), r = (dir_ / "runs" / name).string();
+      std::ostringstream train;
+      train << '\'' << cwm << "' train --data '" << data << "' --config '" << config
+            << "' --mode rollout --epochs 1 --batch 8 --lr 0.003 --clip 1 --seed " << seed << " --eval-every 2 --eval-log '"
+            << r << ".eval.csv' --log '" << r << ".train.csv' --out '" << (dir_ / (name + ".safetensors")).string()
+            << "' > /dev/null";
+      ASSERT_EQ(run(train.str()), 0);
+      manifest += name + "," + name_of_config + ",8,boris-reference,0.1,0," + std::to_string(seed) + ",1,4,2,\n";
     }
     spit(dir_ / "runs" / "manifest.csv", manifest);
     spit(dir_ / "torch.log", "step    0  |T|_F median 1e-06 max 2e-06  (0 s)\n  step 0 loss 1.4\n  step 2 loss 1.2\n"
@@ -113,7 +115,9 @@ TEST_F(LearnedCurlSmoke, QuickRunWritesFilesWithFiniteHeadlinesIndependentOfThre
   for (const auto& e : summary) {
     double v = 0;
     if (!parse_double(e.value, v)) continue;  // the text answers (config names)
-    if (e.description.find("nan when") == std::string::npos) EXPECT_TRUE(std::isfinite(v)) << e.key << " = " << e.value;
+    if (e.description.find("nan when") == std::string::npos) {
+      EXPECT_TRUE(std::isfinite(v)) << e.key << " = " << e.value;
+    }
   }
   for (const std::string key : {"teacher_t_q50", "tiny_ref_final_t_median", "tiny_ref_geodesic_cost", "configs_grown",
                                 "torch_d32_boris_reference_curl_gain", "torch_d32_cayley_best_s", "compare_step",
@@ -142,7 +146,9 @@ TEST_F(LearnedCurlSmoke, ScanObeysTheAlgebra) {
     for (double x : r.numbers("curl_ratio_max")) EXPECT_NEAR(x, 1.0, 1e-12) << rot;
   }
   for (const auto& e : read_summary(CsvTable::read(out / "summary.csv")))
-    if (e.key == "tiny_ref_geodesic_cost") EXPECT_EQ(e.value, "0");
+    if (e.key == "tiny_ref_geodesic_cost") {
+      EXPECT_EQ(e.value, "0");
+    }
 }
 
 TEST_F(LearnedCurlSmoke, BadInputIsOneLineAndLeavesNoFiles) {
@@ -160,7 +166,9 @@ TEST_F(LearnedCurlSmoke, BadInputIsOneLineAndLeavesNoFiles) {
     const std::string err = slurp(o.string() + ".err");
     EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
     EXPECT_NE(err.find("learned_curl"), std::string::npos) << err;
-    if (fs::exists(o)) EXPECT_TRUE(fs::is_empty(o)) << o;
+    if (fs::exists(o)) {
+      EXPECT_TRUE(fs::is_empty(o)) << o;
+    }
   }
 }
 
