@@ -229,6 +229,15 @@ ScanPoint scan_point(const WorldModel<double>& m, double s, RotationVariant v, c
 
 // ---- figures ----
 
+// Whether a loss term's curve belongs on a log axis of loss terms: positive everywhere (a log axis
+// shows nothing else) and above rounding somewhere. The reference's Hodge term is (a + b) - a - b,
+// rounding by construction (the hodge study); drawn, it would squash every other term into a line.
+// Terms left out are still in the CSVs.
+bool plottable_on_log_axis(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return x > 0; }) &&
+         *std::max_element(v.begin(), v.end()) > 1e-12;
+}
+
 Figure by_step(const std::string& title, const std::string& ylabel, bool logy) {
   Figure f;
   f.title = title;
@@ -493,9 +502,10 @@ int main(int argc, char** argv) {
                 lm.info.name + ": spectral norm estimate of curl_net.out's weight (>= 1: the cap binds, so scaling it would not scale F)");
         for (size_t vi = 0; vi < nv; ++vi) {
           const ScanPoint* P = &points[(mi * nv + vi) * ns];
-          size_t best = 0, best_total = 0;
+          size_t best = 0, best_total = 0, peak = 0;
           for (size_t si = 0; si < ns; ++si) {
             if (P[si].loss.at("geodesic") < P[best].loss.at("geodesic")) best = si;
+            if (P[si].loss.at("geodesic") > P[peak].loss.at("geodesic")) peak = si;
             if (P[si].loss.total() < P[best_total].loss.total()) best_total = si;
           }
           const ScanPoint& o = P[one];
@@ -520,6 +530,10 @@ int main(int argc, char** argv) {
                   d + "geodesic loss at s = 0 minus at s = 1 (> 0: the objective rewards the learned curl)");
           sum.add(k + "_best_s", grid[best], d + "scale s of the grid with the smallest geodesic loss");
           sum.add(k + "_geodesic_best", P[best].loss.at("geodesic"), d + "smallest geodesic loss on the scale grid", 4);
+          // The worst point of the scan: where the curl is neither negligible nor in the map's large-|T| limit.
+          sum.add(k + "_peak_s", grid[peak], d + "scale s of the grid with the largest geodesic loss");
+          sum.add(k + "_geodesic_peak", P[peak].loss.at("geodesic"), d + "largest geodesic loss on the scale grid", 4);
+          sum.add(k + "_peak_t_median", P[peak].curl.T_q50, d + "median |T| at the scale of the largest geodesic loss");
           sum.add(k + "_total_gain", P[zero].loss.total() - o.loss.total(), d + "total loss at s = 0 minus at s = 1");
           sum.add(k + "_best_total_s", grid[best_total], d + "scale s of the grid with the smallest total loss");
         }
@@ -631,8 +645,7 @@ int main(int argc, char** argv) {
       const CsvTable t = CsvTable::read(bc).where("config", c);
       for (const auto& col : loss_cols) {
         const std::vector<double> v = t.numbers(col);
-        // A log axis shows positive values only; a term that is 0 somewhere is left out (it is in the CSV).
-        if (std::all_of(v.begin(), v.end(), [](double x) { return x > 0; }))
+        if (plottable_on_log_axis(v))
           f.series.push_back({bc, "step", col, {{"config", c}}, "", col.substr(5), Style::lines});
       }
       f.key = "outside right";
@@ -666,7 +679,7 @@ int main(int argc, char** argv) {
       const CsvTable st = CsvTable::read(sc).where("model", lm.info.name).where("rotation", "boris-reference");
       for (const auto& term : scan_terms) {
         const std::vector<double> v = st.numbers(term);
-        if (std::all_of(v.begin(), v.end(), [](double x) { return x > 0; }))
+        if (plottable_on_log_axis(v))
           t.series.push_back({sc, "s", term, {{"model", lm.info.name}, {"rotation", "boris-reference"}}, "", term,
                               Style::linespoints});
       }
