@@ -15,10 +15,12 @@
 # softmax(-d / 0.25).
 #
 # Usage: scripts/train-default-model.sh            (build dir: $CWM_BUILD_DIR or build)
-#        scripts/train-default-model.sh --data-only OUT
+#        scripts/train-default-model.sh --data-only OUT [MAKE-DATA OPTION...]
 #          regenerates only the training data, with the cwm at $CWM_EXE (default
 #          $BUILD/lib/cwm, not rebuilt); tests/train/shipped_model_data_test.cpp checks that its
-#          fingerprint is the one recorded in the shipped weights.
+#          fingerprint is the one recorded in the shipped weights. Options after OUT are added to
+#          the make-data call (scripts/train-learned-curl.sh makes the T_c = 0 data with
+#          --temperature 0).
 # Outputs: results/model/default.weights.safetensors, results/model/default.train.csv; the data
 # and the checkpoint stay in $BUILD/default-model/. About 10 minutes on one core.
 set -euo pipefail
@@ -32,13 +34,13 @@ make_data() {
     --sequences 4096 --length 9 --seed 20260517 \
     --jump-probability 0.01 --center-radius 0.5 --start-spread 0.1 --velocity-scale 1 --control-gain 2 \
     --action-correlation 0.8 --router-temperature 0.25 \
-    --out "$1"
+    --out "$1" "${@:2}"
 }
 
 if [[ "${1:-}" == "--data-only" ]]; then
-  [[ $# -eq 2 ]] || { echo "usage: $0 --data-only OUT" >&2; exit 2; }
+  [[ $# -ge 2 ]] || { echo "usage: $0 --data-only OUT [MAKE-DATA OPTION...]" >&2; exit 2; }
   CWM=${CWM_EXE:-$BUILD/lib/cwm}
-  make_data "$2"
+  make_data "$2" "${@:3}"
   exit 0
 fi
 
