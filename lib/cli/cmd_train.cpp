@@ -5,6 +5,8 @@
 #include "cli/commands.hpp"
 #include "cli/load_model.hpp"
 #include "data/latent_dataset.hpp"
+#include "grad/segment_tape.hpp"
+#include "integrators/substeps/variant_names.hpp"
 #include "losses/loss_config.hpp"
 #include "model/model_io.hpp"
 #include "train/checkpoint.hpp"
@@ -24,7 +26,8 @@ std::string stem_of(const std::string& path) {
 
 std::function<int()> add_train(CLI::App& app) {
   struct Opts {
-    std::string data, config, init, out, resume, checkpoint, log, loss_config, reference_version, mode = "rollout";
+    std::string data, config, init, out, resume, checkpoint, log, loss_config, reference_version, mode = "rollout",
+                rotation = "boris-reference";
     int epochs = 0;
     Index batch = 32;
     double lr = 1e-3, clip = 1.0;
@@ -47,6 +50,9 @@ std::function<int()> add_train(CLI::App& app) {
   s->add_option("--mode", o->mode, "loss: rollout (Phase-2 rollout loss) or diffusion (geodesic diffusion)")
       ->check(CLI::IsMember({"rollout", "diffusion"}))
       ->capture_default_str();
+  s->add_option("--rotation", o->rotation,
+                 "rotation variant of the R sub-step in training (rollout mode): boris-reference (the reference's), cayley, exp")
+      ->capture_default_str();
   s->add_option("--seed", o->seed, "seed of the initialisation, the batch order and the thermostat draws")->capture_default_str();
   s->add_option("--out", o->out, "trained weights (safetensors state dict with __metadata__.config)")->required();
   s->add_option("--resume", o->resume, "continue exactly from a checkpoint of this run");
@@ -62,6 +68,7 @@ std::function<int()> add_train(CLI::App& app) {
     ModelConfig c = config_for_new_model(o->config, o->reference_version);
     train::TrainOptions t;
     t.mode = train::parse_train_mode(o->mode);
+    t.rotation = grad::parse_trainable_rotation(o->rotation);
     t.epochs = o->epochs;
     t.batch = o->batch;
     t.seed = o->seed;
@@ -93,7 +100,7 @@ std::function<int()> add_train(CLI::App& app) {
       r = train::train_world_model(c, std::move(init), ds, t, out);
     }
     io::File f = state_dict(r.params, c);
-    f.metadata["training"] = nlohmann::json{{"mode", o->mode},
+    nlohmann::json training = nlohmann::json{{"mode", o->mode},
                                             {"epochs", o->epochs},
                                             {"batch", o->batch},
                                             {"lr", o->lr},
@@ -102,8 +109,10 @@ std::function<int()> add_train(CLI::App& app) {
                                             {"init", o->init.empty() ? "fresh (seed)" : o->init},
                                             {"data", o->data},
                                             {"data_fingerprint", train::dataset_fingerprint(ds)},
-                                            {"loss_config", to_json(t.loss)}}
-                                 .dump();
+                                            {"loss_config", to_json(t.loss)}};
+    // The reference's rotation is not written, so reference runs keep their metadata byte for byte.
+    if (t.rotation != RotationVariant::BorisReference) training["rotation"] = to_string(t.rotation);
+    f.metadata["training"] = training.dump();
     for (const char* key : {"teacher", "teacher_spec", "teacher_options"})
       if (ds.metadata.count(key)) f.metadata[std::string("data_") + key] = ds.metadata.at(key);
     io::write_atomic(o->out, f);

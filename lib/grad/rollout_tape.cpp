@@ -1,16 +1,29 @@
 #include "grad/rollout_tape.hpp"
 
 #include "geometry/poincare_backward.hpp"
+#include "losses/curl_size.hpp"
 #include "losses/terms.hpp"
 
 namespace cwm::grad {
 
 RolloutTape rollout_forward(const WorldModel<double>& m, const ModelPlans& P, const M& z0, const M& actions, const M& rw0,
                             NoiseSource<double>& noise) {
+  return rollout_forward(m, P, z0, actions, rw0, noise, step_constants(reference_step_params(m)));
+}
+
+double curl_size_sum(const RolloutTape& tape, const StepConstants& k) {
+  double acc = 0;
+  if (!k.rotation) return acc;
+  for (const HorizonRecord& r : tape.steps)
+    for (size_t s = 0; s < r.seg.n(); ++s) acc += loss::curl_size_sum(r.seg.z(s), r.seg.steps[s].curl.F, k.h, k.beta);
+  return acc;
+}
+
+RolloutTape rollout_forward(const WorldModel<double>& m, const ModelPlans& P, const M& z0, const M& actions, const M& rw0,
+                            NoiseSource<double>& noise, const StepConstants& k) {
   const ModelConfig& c = m.config();
   const Index B = z0.rows(), D = c.latent_dim, A = c.action_width(), K = c.num_charts, N = c.n_refine_steps;
   const Index H = actions.cols() / A;
-  const StepConstants k = step_constants(reference_step_params(m));
   RolloutTape tape;
   RolloutOutput<double>& o = tape.out;
   o.B = B, o.H = H;
@@ -113,6 +126,7 @@ void rollout_backward(const ModelPlans& P, const StepConstants& k, const Rollout
     const Segment& seg = r.seg;
     SegmentSeeds ss;
     ss.resize(size_t(N));
+    ss.dcurl_size = seeds.dcurl_size;
     M dzN = dz, dpN = dp;
     if (seeds.dz_trajectory.size()) dzN += seeds.dz_trajectory.middleCols(t * D, D);
     if (seeds.dmomenta.size()) dpN += seeds.dmomenta.middleCols(t * D, D);

@@ -27,8 +27,16 @@ struct RolloutTape {
   RolloutOutput<double> out;  // exactly what rollout() returns
 };
 
+// With the step constants k (step_constants(StepParams)); the first form uses the model's
+// reference step, step_constants(reference_step_params(m)).
+RolloutTape rollout_forward(const WorldModel<double>& m, const ModelPlans& P, const M& z0, const M& actions, const M& rw0,
+                            NoiseSource<double>& noise, const StepConstants& k);
 RolloutTape rollout_forward(const WorldModel<double>& m, const ModelPlans& P, const M& z0, const M& actions, const M& rw0,
                             NoiseSource<double>& noise);
+
+// sum over horizon steps, R sub-steps and samples of ||T||_F^2 (losses/curl_size.hpp); 0 with the
+// rotation off.
+double curl_size_sum(const RolloutTape& tape, const StepConstants& k);
 
 // Cotangents of the rollout's outputs (empty matrices: none). Layouts as RolloutOutput.
 struct RolloutSeeds {
@@ -38,6 +46,7 @@ struct RolloutSeeds {
   M dharmonic;                // [B, H*D] (hodge_harmonic_forces)
   M denergy;                  // [B, H*N] (the per-sub-step energies)
   M drouter_weights_final;    // [B, K]
+  double dcurl_size = 0;      // of curl_size_sum(tape, k)
 };
 
 void rollout_backward(const ModelPlans& P, const StepConstants& k, const RolloutTape& tape, const RolloutSeeds& seeds,

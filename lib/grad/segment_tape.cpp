@@ -1,20 +1,51 @@
 #include "grad/segment_tape.hpp"
 
 #include "geometry/poincare_backward.hpp"
+#include "losses/curl_size.hpp"
 #include "integrators/substeps/drift.hpp"
 #include "integrators/substeps/kick.hpp"
 #include "integrators/substeps/risk_metric.hpp"
 #include "integrators/substeps/rotation.hpp"
+#include "integrators/substeps/rotation_backward.hpp"
 #include "integrators/substeps/thermostat.hpp"
+#include "integrators/substeps/variant_names.hpp"
 
 namespace cwm::grad {
 
+const std::vector<RotationVariant>& trainable_rotation_variants() {
+  static const std::vector<RotationVariant> v = {RotationVariant::BorisReference, RotationVariant::Cayley, RotationVariant::Exp};
+  return v;
+}
+
+namespace {
+std::string trainable_rotation_list() {
+  std::string s;
+  for (RotationVariant v : trainable_rotation_variants()) s += (s.empty() ? "" : ", ") + to_string(v);
+  return s;
+}
+bool is_trainable_rotation(RotationVariant r) {
+  for (RotationVariant v : trainable_rotation_variants())
+    if (v == r) return true;
+  return false;
+}
+}  // namespace
+
+RotationVariant parse_trainable_rotation(const std::string& name) {
+  for (RotationVariant v : trainable_rotation_variants())
+    if (to_string(v) == name) return v;
+  throw InputError("rotation variant '" + name + "' cannot be trained (trainable: " + trainable_rotation_list() + ")");
+}
+
 StepConstants step_constants(const StepParams& p) {
-  if (p.rotation != RotationVariant::BorisReference || p.drift != DriftVariant::Seed || p.metric != Metric::Poincare)
-    throw InputError("gradients are implemented for the reference step only (boris-reference rotation, seed drift, Poincare metric)");
+  if (p.drift != DriftVariant::Seed || p.metric != Metric::Poincare)
+    throw InputError("gradients are implemented for the reference step only (seed drift, Poincare metric)");
+  if (!is_trainable_rotation(p.rotation))
+    throw InputError("gradients are implemented for the rotations " + trainable_rotation_list() + " only, not '" +
+                     to_string(p.rotation) + "'");
   StepConstants k;
   k.h = p.h, k.F_max = p.F_max, k.V_alg = p.V_alg, k.cf_max = p.cf_max, k.beta = p.beta_curl;
   k.rotation = p.rotation_on;
+  k.rotation_variant = p.rotation;
   k.risk_alpha = p.risk_metric_alpha;
   k.ou = ou_coefficients(p.gamma, p.h, p.T_c);  // the O sub-step spans the whole step
   if (p.c2_override) k.ou.c2 = *p.c2_override;
@@ -41,7 +72,7 @@ Segment segment_forward(const ModelPlans& P, const StepConstants& k, const M& z0
     st.pr = st.pm;
     if (k.rotation) {
       curl_forward(P, e0, a, st.curl);
-      rotate(st.pr, e0.z, st.curl.F, k.h, k.beta, RotationVariant::BorisReference, Metric::Poincare);
+      rotate(st.pr, e0.z, st.curl.F, k.h, k.beta, k.rotation_variant, Metric::Poincare);
     }
     const M f_sol = (st.pr - st.pm) / std::max(k.h, 1e-8);
     st.hodge = hodge_decompose<double>(M(e0.force + f_sol), e0.force, f_sol);
@@ -126,7 +157,8 @@ void segment_backward(const ModelPlans& P, const StepConstants& k, const Segment
       dpm -= dfsol / hsol;
     }
     if (k.rotation) {
-      boris_backward(e0.z, st.curl.F, st.pm, k.h, k.beta, dpr, dpm, dzs, dF);
+      rotation_backward(e0.z, st.curl.F, st.pm, k.h, k.beta, k.rotation_variant, dpr, dpm, dzs, dF);
+      if (seeds.dcurl_size != 0) loss::curl_size_backward(e0.z, st.curl.F, k.h, k.beta, seeds.dcurl_size, dF, dzs);
       curl_backward(P, e0, seg.a, st.curl, dF, pg, dzs);
     } else {
       dpm += dpr;
@@ -185,6 +217,19 @@ void drift_seed_backward(const M& z, const M& p, double tau, double V_alg, const
   geom::conformal_factor_vjp(z, dl, dz);
 }
 
+namespace {
+// T = c F_b with c = kc lambda^-2(z_b): dF_b += c dT; returns the cotangent of lambda^-2(z_b).
+double generator_backward(const M& F, Index b, Index D, double c, double kc, const M& dT, M& dF) {
+  double dc = 0;
+  for (Index i = 0; i < D; ++i)
+    for (Index j = 0; j < D; ++j) {
+      dF(b, i * D + j) += c * dT(i, j);
+      dc += dT(i, j) * F(b, i * D + j);
+    }
+  return kc * dc;
+}
+}  // namespace
+
 void boris_backward(const M& z, const M& F, const M& pm, double tau, double beta, const M& g, M& dpm, M& dz, M& dF) {
   const Index B = pm.rows(), D = pm.cols();
   const V li2 = geom::lambda_inv_sq(z);
@@ -208,14 +253,32 @@ void boris_backward(const M& z, const M& F, const M& pm, double tau, double beta
     dT += dpp * pb.transpose();
     // s = 2 / (1 + |T|^2)
     dT += (ds * -2.0 / ((1.0 + t2) * (1.0 + t2))) * 2.0 * Tm;
-    // T = c F_b
-    double dc = 0;
-    for (Index i = 0; i < D; ++i)
-      for (Index j = 0; j < D; ++j) {
-        dF(b, i * D + j) += c * dT(i, j);
-        dc += dT(i, j) * F(b, i * D + j);
-      }
-    dli2(b) = kc * dc;
+    dli2(b) = generator_backward(F, b, D, c, kc, dT, dF);
+    dpm.row(b) += dpb.transpose();
+  }
+  geom::lambda_inv_sq_vjp(z, dli2, dz);
+}
+
+void rotation_backward(const M& z, const M& F, const M& pm, double tau, double beta, RotationVariant variant, const M& g,
+                       M& dpm, M& dz, M& dF) {
+  if (variant == RotationVariant::BorisReference) return boris_backward(z, F, pm, tau, beta, g, dpm, dz, dF);
+  if (variant != RotationVariant::Cayley && variant != RotationVariant::Exp)
+    throw InputError("rotation_backward: no reverse pass for the rotation '" + to_string(variant) + "'");
+  const Index B = pm.rows(), D = pm.cols();
+  const V li2 = geom::lambda_inv_sq(z);
+  const double kc = tau / 2.0 * beta;
+  V dli2(B);
+  M dT(D, D);
+  V dpb(D);
+  for (Index b = 0; b < B; ++b) {
+    const double c = kc * li2(b);
+    const M Tm = rotation_generator(F, b, D, c);
+    const V pb = pm.row(b).transpose();
+    const V gb = g.row(b).transpose();
+    dT.setZero(), dpb.setZero();
+    if (variant == RotationVariant::Cayley) cayley_row_backward(Tm, pb, gb, dpb, dT);
+    else exp_row_backward(Tm, pb, gb, dpb, dT);
+    dli2(b) = generator_backward(F, b, D, c, kc, dT, dF);
     dpm.row(b) += dpb.transpose();
   }
   geom::lambda_inv_sq_vjp(z, dli2, dz);

@@ -6,7 +6,8 @@
 // thermostat) and evaluates the field through the same plans as WorldModel, so its values are
 // those of Stepper with seed_scheme() bit for bit; the reverse pass recomputes each sub-step's
 // intermediates from the inputs kept here. Only the reference variants are supported (seed
-// scheme, BorisReference rotation, seed drift, Poincare metric).
+// scheme, seed drift, Poincare metric), with the rotation boris-reference (the reference's) or one
+// of the trainable variants cayley and exp (trainable_rotation_variants()).
 #pragma once
 #include <vector>
 
@@ -17,11 +18,18 @@
 
 namespace cwm::grad {
 
-// The step constants of a StepParams (InputError for variants other than the reference's).
+// The rotation variants the reverse pass supports: boris-reference, cayley, exp.
+const std::vector<RotationVariant>& trainable_rotation_variants();
+// parse_rotation_variant restricted to those (InputError listing them otherwise).
+RotationVariant parse_trainable_rotation(const std::string& name);
+
+// The step constants of a StepParams (InputError for variants other than the reference's, but
+// for the rotation, which may be any of trainable_rotation_variants()).
 struct StepConstants {
   double h = 0, F_max = 0, V_alg = 0, cf_max = 0, beta = 0;
   double risk_alpha = 0;  // > 0: the risk-adaptive metric (integrators/substeps/risk_metric.hpp)
   bool rotation = false;
+  RotationVariant rotation_variant = RotationVariant::BorisReference;
   OUCoefficients ou;
 };
 StepConstants step_constants(const StepParams& p);
@@ -64,8 +72,11 @@ Segment segment_forward(const ModelPlans& P, const StepConstants& k, const M& z0
 
 // Cotangents of the segment's states and diagnostics. dz, dp, dphi have n + 1 entries (state s);
 // dharmonic has n entries (empty matrices: no cotangent). Unused entries may be empty.
+// dcurl_size is the cotangent of every R sub-step's sum over rows of ||T||_F^2 (the curl-size
+// penalty, losses/curl_size.hpp); 0: none.
 struct SegmentSeeds {
   std::vector<M> dz, dp, dphi, dharmonic;
+  double dcurl_size = 0;
   void resize(size_t n) {
     dz.assign(n + 1, M()), dp.assign(n + 1, M()), dphi.assign(n + 1, M()), dharmonic.assign(n, M());
   }
@@ -83,6 +94,10 @@ void drift_seed_backward(const M& z, const M& p, double tau, double V_alg, const
                          const V* scale = nullptr, V* dscale = nullptr);
 // BorisReference rotation of pm at z with curl F over tau: dpm, dz, dF += J^T g.
 void boris_backward(const M& z, const M& F, const M& pm, double tau, double beta, const M& g, M& dpm, M& dz, M& dF);
+// The rotation of pm at z with curl F over tau by any trainable variant: dpm, dz, dF += J^T g
+// (boris_backward for boris-reference; integrators/substeps/rotation_backward.hpp for the others).
+void rotation_backward(const M& z, const M& F, const M& pm, double tau, double beta, RotationVariant variant, const M& g,
+                       M& dpm, M& dz, M& dF);
 // Thermostat p2 = c1 p1 + c2 c(z) xi: dp1, dz (and, with the risk metric's s, dscale) += J^T g.
 void thermostat_backward(const M& z, const M& xi, OUCoefficients ou, double cf_max, const M& g, M& dp1, M& dz,
                          const V* scale = nullptr, V* dscale = nullptr);

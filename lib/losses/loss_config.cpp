@@ -28,6 +28,7 @@ struct Key {
   const char* name;
   double LossConfig::* d = nullptr;  // a non-negative finite weight
   int LossConfig::* i = nullptr;     // a count >= 1
+  bool written_if_zero = true;       // false: an optional term, absent from to_json while its weight is 0
 };
 
 const Key kKeys[] = {
@@ -43,6 +44,7 @@ const Key kKeys[] = {
     {"w_momentum_target", &LossConfig::w_momentum_target},
     {"w_hodge_perp", &LossConfig::w_hodge_perp},
     {"wm_diffusion_substeps", nullptr, &LossConfig::wm_diffusion_substeps},
+    {"w_curl_size", &LossConfig::w_curl_size, nullptr, false},
 };
 
 double get_weight(const json& v, const std::string& key) {
@@ -96,6 +98,7 @@ LossConfig parse_loss_config_text(const std::string& json_text, const std::strin
 json to_json(const LossConfig& c) {
   json j = json::object();
   for (const Key& k : kKeys) {
+    if (k.d && !k.written_if_zero && c.*(k.d) == 0) continue;
     if (k.d) j[k.name] = c.*(k.d);
     else j[k.name] = c.*(k.i);
   }

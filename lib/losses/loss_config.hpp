@@ -1,5 +1,5 @@
 // The loss weights of Phase 2 (rollout and geodesic-diffusion modes), under the names of the
-// golden files' __metadata__.loss_config. Parsing rejects unknown keys, wrong types and invalid
+// golden files' __metadata__.loss_config, plus the optional curl-size penalty w_curl_size. Parsing rejects unknown keys, wrong types and invalid
 // values with a one-line cwm::InputError naming the key; missing keys keep the defaults below
 // (the reference's, which are also the golden files' values).
 #pragma once
@@ -23,6 +23,10 @@ struct LossConfig {
   double w_momentum_target = 0.1;
   double w_hodge_perp = 0.01;
   int wm_diffusion_substeps = 4;  // N' >= 1
+  // Not the reference's: the curl-size penalty of the rollout mode (losses/curl_size.hpp), off
+  // by default. to_json writes it only when it is non-zero, so the reference's key set (the
+  // golden files', the shipped weights' __metadata__) is unchanged when it is off.
+  double w_curl_size = 0.0;
 };
 
 LossConfig parse_loss_config(const nlohmann::json& j);

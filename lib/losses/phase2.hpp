@@ -3,6 +3,17 @@
 //
 //   total = w_geodesic geodesic + w_chart_transition chart_transition + w_momentum_reg momentum_reg
 //         + w_energy_conservation energy_conservation + w_hodge hodge + w_screened_poisson screened_poisson
+//         [+ w_curl_size curl_size]
+//
+// curl_size (not the reference's; only when w_curl_size > 0, then also reported as a term) is
+// the mean over samples, horizon steps and R sub-steps of ||T||_F^2 for the Boris generator
+// T = (h/2) beta lambda^-2(z) F(z) each R sub-step rotates with (losses/curl_size.hpp): a penalty
+// on the size of the learned curl. With w_curl_size = 0 nothing of it is computed and the loss,
+// every term and the gradient are the reference's bit for bit.
+//
+// `rotation` is the R sub-step's variant (integrators/substeps/rotation.hpp): boris-reference,
+// the reference's, or one of the other trainable variants cayley and exp
+// (grad::trainable_rotation_variants(); exp for double only, so not with ceres::Jet).
 //
 // The rollout is the model's forward(z0, actions, rw0) with the thermostat draws taken from
 // `noise` in the rollout's order (TensorNoise replays the golden loss.input.noise). The screened
@@ -16,6 +27,7 @@
 
 #include "grad/gradients.hpp"
 #include "integrators/noise.hpp"
+#include "losses/curl_size.hpp"
 #include "losses/loss_config.hpp"
 #include "losses/loss_result.hpp"
 #include "losses/screened_poisson.hpp"
@@ -80,14 +92,28 @@ PoissonSample<T> poisson_sample(const RolloutOutput<T>& o, const Phase2Batch& ba
   return s;
 }
 
-// The loss terms: geodesic, chart_transition, momentum_reg, energy_conservation, hodge,
-// screened_poisson, total. Templated so that ceres::Jet models give forward-mode derivatives.
+// The rollout's step: the model's reference step with the given rotation variant.
 template <class T>
-LossValues<T> phase2_loss(const WorldModel<T>& m, const Phase2Batch& batch, const LossConfig& cfg, NoiseSource<T>& noise) {
+StepParams phase2_step_params(const WorldModel<T>& m, RotationVariant rotation) {
+  StepParams p = reference_step_params(m);
+  p.rotation = rotation;
+  return p;
+}
+
+// The loss terms: geodesic, chart_transition, momentum_reg, energy_conservation, hodge,
+// screened_poisson, [curl_size,] total. Templated so that ceres::Jet models give forward-mode derivatives.
+template <class T>
+LossValues<T> phase2_loss(const WorldModel<T>& m, const Phase2Batch& batch, const LossConfig& cfg, NoiseSource<T>& noise,
+                          RotationVariant rotation = RotationVariant::BorisReference) {
   const ModelConfig& c = m.config();
   validate_phase2_batch(batch, c);
   const Index D = c.latent_dim, K = c.num_charts;
-  const RolloutOutput<T> o = rollout(m, cast<T>(batch.z0), cast<T>(batch.actions), cast<T>(batch.rw0), noise);
+  const StepParams sp = phase2_step_params(m, rotation);
+  loss::CurlSizeObserver<T> curl_size;
+  const bool penalty = cfg.w_curl_size > 0;
+  const RolloutOutput<T> o =
+      penalty ? rollout(m, cast<T>(batch.z0), cast<T>(batch.actions), cast<T>(batch.rw0), noise, seed_scheme(), sp, curl_size)
+              : rollout(m, cast<T>(batch.z0), cast<T>(batch.actions), cast<T>(batch.rw0), noise, seed_scheme(), sp);
   LossValues<T> L;
   L.terms["geodesic"] = loss::geodesic(o.z_trajectory, cast<T>(batch.z_targets), D);
   L.terms["chart_transition"] = loss::cross_entropy(o.chart_logits, batch.chart_targets, K);
@@ -101,17 +127,23 @@ LossValues<T> phase2_loss(const WorldModel<T>& m, const Phase2Batch& batch, cons
                      T(cfg.w_momentum_reg) * L.terms["momentum_reg"] +
                      T(cfg.w_energy_conservation) * L.terms["energy_conservation"] + T(cfg.w_hodge) * L.terms["hodge"] +
                      T(cfg.w_screened_poisson) * L.terms["screened_poisson"];
+  if (penalty) {
+    L.terms["curl_size"] = curl_size.mean();
+    L.terms["total"] += T(cfg.w_curl_size) * L.terms["curl_size"];
+  }
   return L;
 }
 
 // The loss and, when `grad` is non-null, d total / d weight for every trainable weight
 // (overwritten, not accumulated). Eval-mode spectral normalisation.
 LossResult phase2_loss_and_grad(const WorldModel<double>& m, const Phase2Batch& batch, const LossConfig& cfg,
-                                NoiseSource<double>& noise, Gradients* grad);
+                                NoiseSource<double>& noise, Gradients* grad,
+                                RotationVariant rotation = RotationVariant::BorisReference);
 
 // Same; with SpectralMode::Train the final power-iteration vectors are written back into the
 // model's _u buffers afterwards and the model is re-prepared.
 LossResult phase2_loss_and_grad(WorldModel<double>& m, const Phase2Batch& batch, const LossConfig& cfg,
-                                NoiseSource<double>& noise, Gradients* grad, SpectralMode mode);
+                                NoiseSource<double>& noise, Gradients* grad, SpectralMode mode,
+                                RotationVariant rotation = RotationVariant::BorisReference);
 
 }  // namespace cwm

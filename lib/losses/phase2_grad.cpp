@@ -13,13 +13,13 @@ constexpr bool kPoissonRouterWeightsCarryGradient = true;
 }  // namespace
 
 LossResult phase2_loss_and_grad(const WorldModel<double>& m, const Phase2Batch& batch, const LossConfig& cfg,
-                                NoiseSource<double>& noise, Gradients* grad) {
+                                NoiseSource<double>& noise, Gradients* grad, RotationVariant rotation) {
   const ModelConfig& c = m.config();
   validate_phase2_batch(batch, c);
   const Index D = c.latent_dim, K = c.num_charts, N = c.n_refine_steps, B = batch.B();
   const grad::ModelPlans P = grad::form_plans(c, m.params());
-  const grad::StepConstants k = grad::step_constants(reference_step_params(m));
-  const grad::RolloutTape tape = grad::rollout_forward(m, P, batch.z0, batch.actions, batch.rw0, noise);
+  const grad::StepConstants k = grad::step_constants(phase2_step_params(m, rotation));
+  const grad::RolloutTape tape = grad::rollout_forward(m, P, batch.z0, batch.actions, batch.rw0, noise, k);
   const RolloutOutput<double>& o = tape.out;
 
   LossResult L;
@@ -46,6 +46,12 @@ LossResult phase2_loss_and_grad(const WorldModel<double>& m, const Phase2Batch& 
   L.terms["total"] = cfg.w_geodesic * L.terms["geodesic"] + cfg.w_chart_transition * L.terms["chart_transition"] +
                      cfg.w_momentum_reg * L.terms["momentum_reg"] + cfg.w_energy_conservation * L.terms["energy_conservation"] +
                      cfg.w_hodge * L.terms["hodge"] + cfg.w_screened_poisson * L.terms["screened_poisson"];
+  const bool penalty = cfg.w_curl_size > 0;
+  const double r_substeps = double(B) * double(o.H) * double(N);  // samples x horizon steps x R sub-steps
+  if (penalty) {
+    L.terms["curl_size"] = grad::curl_size_sum(tape, k) / r_substeps;
+    L.terms["total"] += cfg.w_curl_size * L.terms["curl_size"];
+  }
   if (!grad) return L;
 
   *grad = Gradients(c, m.params());
@@ -74,14 +80,15 @@ LossResult phase2_loss_and_grad(const WorldModel<double>& m, const Phase2Batch& 
     if (kPoissonRouterWeightsCarryGradient)
       seeds.drouter_weights_final = poisson_router_weights_vjp(drw_rep, ps.index, B, o.H, c.version);
   }
+  if (penalty) seeds.dcurl_size = cfg.w_curl_size / r_substeps;
   grad::rollout_backward(P, k, tape, seeds, pg);
   grad::plans_backward(P, pg, *grad);
   return L;
 }
 
 LossResult phase2_loss_and_grad(WorldModel<double>& m, const Phase2Batch& batch, const LossConfig& cfg,
-                                NoiseSource<double>& noise, Gradients* grad, SpectralMode mode) {
-  LossResult r = phase2_loss_and_grad(static_cast<const WorldModel<double>&>(m), batch, cfg, noise, grad);
+                                NoiseSource<double>& noise, Gradients* grad, SpectralMode mode, RotationVariant rotation) {
+  LossResult r = phase2_loss_and_grad(static_cast<const WorldModel<double>&>(m), batch, cfg, noise, grad, rotation);
   if (mode == SpectralMode::Train) spectral_write_back(m);
   return r;
 }

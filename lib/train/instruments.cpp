@@ -11,10 +11,12 @@ std::vector<std::pair<std::string, double>> Instruments::named() const {
           {"hodge_harm", hodge_harm}, {"mean_momentum", mean_momentum}};
 }
 
-Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise) {
+Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise,
+                                 RotationVariant rotation) {
   validate_phase2_batch(batch, m.config());
   const Index D = m.config().latent_dim, K = m.config().num_charts;
-  const RolloutOutput<double> o = rollout(m, batch.z0, batch.actions, batch.rw0, noise);
+  const RolloutOutput<double> o =
+      rollout(m, batch.z0, batch.actions, batch.rw0, noise, seed_scheme(), phase2_step_params(m, rotation));
   const Index B = o.B, H = o.H;
   Instruments r;
   r.geodesic = loss::geodesic(o.z_trajectory, batch.z_targets, D);

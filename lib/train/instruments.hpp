@@ -25,6 +25,9 @@ struct Instruments {
   std::vector<std::pair<std::string, double>> named() const;
 };
 
-Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise);
+// The rollout runs the model's reference step with the R sub-step's variant `rotation` (the
+// variant the model is trained with, train/trainer.hpp).
+Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise,
+                                 RotationVariant rotation = RotationVariant::BorisReference);
 
 }  // namespace cwm::train

@@ -10,6 +10,8 @@
 #include <stdexcept>
 
 #include "grad/gradients.hpp"
+#include "grad/segment_tape.hpp"
+#include "integrators/substeps/variant_names.hpp"
 #include "integrators/noise.hpp"
 #include "losses/diffusion.hpp"
 #include "losses/phase2.hpp"
@@ -42,20 +44,48 @@ const std::vector<std::string>& train_terms(TrainMode m) {
   return m == TrainMode::Rollout ? rollout : diffusion;
 }
 
+// The terms of a run: the mode's, plus the curl-size penalty when it is on.
+std::vector<std::string> train_terms(const TrainOptions& o) {
+  std::vector<std::string> t = train_terms(o.mode);
+  if (o.mode == TrainMode::Rollout && o.loss.w_curl_size > 0) t.push_back("curl_size");
+  return t;
+}
+
 void check_options(const TrainOptions& o, const data::LatentDataset& ds) {
   if (o.epochs < 1) throw InputError("--epochs must be >= 1");
   if (o.batch < 1) throw InputError("--batch must be >= 1");
   if (o.eval_sequences < 1) throw InputError("the evaluation subset needs at least one sequence");
   if (o.mode == TrainMode::Rollout && ds.T < 2) throw InputError("rollout training needs sequences of length >= 2");
+  if (o.mode != TrainMode::Rollout && o.rotation != RotationVariant::BorisReference)
+    throw InputError("--rotation " + to_string(o.rotation) + " applies to the rollout mode only");
+  if (o.mode != TrainMode::Rollout && o.loss.w_curl_size > 0)
+    throw InputError("loss_config: \"w_curl_size\" applies to the rollout mode only");
+  grad::parse_trainable_rotation(to_string(o.rotation));  // InputError for a variant without a reverse pass
+}
+
+// Identity keys written only when they differ from the reference's, with the value an absent
+// key stands for (so checkpoints of reference runs made before the key existed still resume).
+const std::map<std::string, nlohmann::json>& optional_identity_defaults() {
+  static const std::map<std::string, nlohmann::json> d = {{"rotation", to_string(RotationVariant::BorisReference)}};
+  return d;
 }
 
 nlohmann::json run_identity(const TrainOptions& o, const data::LatentDataset& ds) {
-  return {{"mode", train_mode_name(o.mode)},
-          {"batch", o.batch},
-          {"seed", o.seed},
-          {"eval_sequences", o.eval_sequences},
-          {"loss_config", to_json(o.loss)},
-          {"data_fingerprint", dataset_fingerprint(ds)}};
+  nlohmann::json j = {{"mode", train_mode_name(o.mode)},
+                      {"batch", o.batch},
+                      {"seed", o.seed},
+                      {"eval_sequences", o.eval_sequences},
+                      {"loss_config", to_json(o.loss)},
+                      {"data_fingerprint", dataset_fingerprint(ds)}};
+  if (o.rotation != RotationVariant::BorisReference) j["rotation"] = to_string(o.rotation);
+  return j;
+}
+
+// A run-identity value, an absent optional key standing for its default.
+nlohmann::json identity_value(const nlohmann::json& run, const std::string& key) {
+  if (run.contains(key)) return run[key];
+  const auto it = optional_identity_defaults().find(key);
+  return it != optional_identity_defaults().end() ? it->second : nlohmann::json();
 }
 
 ModelConfig phase2_config(ModelConfig c) {
@@ -87,10 +117,10 @@ std::string short_number(double x) {
   return s.str();
 }
 
-void print_epoch(std::ostream& out, const EpochRecord& r, int epochs, TrainMode mode) {
+void print_epoch(std::ostream& out, const EpochRecord& r, int epochs, const TrainOptions& o) {
   out << "epoch " << r.epoch << "/" << epochs << "  loss " << short_number(r.train.at("total")) << " (";
   bool first = true;
-  for (const std::string& t : train_terms(mode)) {
+  for (const std::string& t : train_terms(o)) {
     if (t == "total") continue;
     out << (first ? "" : " ") << t << " " << short_number(r.train.at(t));
     first = false;
@@ -100,9 +130,9 @@ void print_epoch(std::ostream& out, const EpochRecord& r, int epochs, TrainMode 
   out << "  " << short_number(r.seconds) << " s\n" << std::flush;
 }
 
-std::vector<double> log_row(const EpochRecord& r, TrainMode mode, double lr) {
-  std::vector<double> row = {double(r.epoch), r.seconds, double(r.steps), lr, r.grad_norm, r.clipped_fraction};
-  for (const std::string& t : train_terms(mode)) row.push_back(r.train.at(t));
+std::vector<double> log_row(const EpochRecord& r, const TrainOptions& o) {
+  std::vector<double> row = {double(r.epoch), r.seconds, double(r.steps), o.adam.lr, r.grad_norm, r.clipped_fraction};
+  for (const std::string& t : train_terms(o)) row.push_back(r.train.at(t));
   for (const auto& [name, v] : r.eval.named()) row.push_back(v);
   return row;
 }
@@ -119,15 +149,15 @@ TrainResult run(Session& s, std::ostream* out) {
   TrainResult result;
   std::optional<TrainingLog> log;
   if (!o.log_path.empty())
-    log = s.state.epochs_done == 0 ? TrainingLog::create(o.log_path, log_columns(o.mode))
-                                   : TrainingLog::resume(o.log_path, log_columns(o.mode), s.state.epochs_done);
+    log = s.state.epochs_done == 0 ? TrainingLog::create(o.log_path, log_columns(o))
+                                   : TrainingLog::resume(o.log_path, log_columns(o), s.state.epochs_done);
   ProgressBar bar(o.progress);
   Gradients grad(s.model.config(), s.model.params());
   if (s.state.epochs_done == 0) {
     // Epoch 0: the instruments of the initial model (centers bound), the reference point of the
     // run; no loss terms yet (NaN in the log).
     PhiloxNoise<double> eval_noise(o.seed ^ kEvalNoiseKey);
-    result.initial = evaluate_instruments(s.model, s.eval_batch, eval_noise);
+    result.initial = evaluate_instruments(s.model, s.eval_batch, eval_noise, o.rotation);
     if (log) {
       std::vector<double> row(log->columns().size(), std::numeric_limits<double>::quiet_NaN());
       row[0] = 0, row[1] = 0, row[2] = 0, row[3] = o.adam.lr;
@@ -149,7 +179,7 @@ TrainResult run(Session& s, std::ostream* out) {
     const auto batches = mini_batches(epoch_permutation(o.seed, std::uint64_t(epoch), ds.S), o.batch);
     EpochRecord rec;
     rec.epoch = epoch;
-    for (const std::string& t : train_terms(o.mode)) rec.train[t] = 0;
+    for (const std::string& t : train_terms(o)) rec.train[t] = 0;
     double weight = 0;
     long clipped = 0;
     PhiloxNoise<double> noise(o.seed, s.state.noise_calls);
@@ -157,7 +187,7 @@ TrainResult run(Session& s, std::ostream* out) {
       const std::vector<Index>& rows = batches[bi];
       LossResult L;
       if (o.mode == TrainMode::Rollout) {
-        L = phase2_loss_and_grad(s.model, data::rollout_batch(ds, rows), o.loss, noise, &grad, SpectralMode::Train);
+        L = phase2_loss_and_grad(s.model, data::rollout_batch(ds, rows), o.loss, noise, &grad, SpectralMode::Train, o.rotation);
       } else {
         L = diffusion_loss_and_grad(s.model, data::diffusion_batch(ds, rows), o.loss, &grad, SpectralMode::Train);
       }
@@ -175,7 +205,7 @@ TrainResult run(Session& s, std::ostream* out) {
       }
       s.model.prepare();
       const double w = double(rows.size());
-      for (const std::string& t : train_terms(o.mode)) rec.train[t] += w * term_of(L, t);
+      for (const std::string& t : train_terms(o)) rec.train[t] += w * term_of(L, t);
       weight += w;
       rec.grad_norm += step.grad_norm;
       clipped += step.clip_scale < 1.0;
@@ -190,12 +220,12 @@ TrainResult run(Session& s, std::ostream* out) {
     s.state.noise_calls = noise.calls();
     s.state.epochs_done = epoch;
     PhiloxNoise<double> eval_noise(o.seed ^ kEvalNoiseKey);
-    rec.eval = evaluate_instruments(s.model, s.eval_batch, eval_noise);
+    rec.eval = evaluate_instruments(s.model, s.eval_batch, eval_noise, o.rotation);
     rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     WorldModelParams<double> w = s.model.params();
     if (!o.checkpoint_path.empty()) save_checkpoint(o.checkpoint_path, w, s.saved_config, s.adam, s.state);
-    if (log) log->append(log_row(rec, o.mode, o.adam.lr));
-    if (out) print_epoch(*out, rec, o.epochs, o.mode);
+    if (log) log->append(log_row(rec, o));
+    if (out) print_epoch(*out, rec, o.epochs, o);
     result.epochs.push_back(std::move(rec));
   }
   result.params = s.model.params();
@@ -204,12 +234,17 @@ TrainResult run(Session& s, std::ostream* out) {
 
 }  // namespace
 
-std::vector<std::string> log_columns(TrainMode mode) {
+namespace {
+std::vector<std::string> log_columns_of(const std::vector<std::string>& terms) {
   std::vector<std::string> c = {"epoch", "seconds", "steps", "lr", "grad_norm", "clipped_fraction"};
-  for (const std::string& t : train_terms(mode)) c.push_back("train_" + t);
+  for (const std::string& t : terms) c.push_back("train_" + t);
   for (const auto& [name, v] : Instruments{}.named()) c.push_back("eval_" + name);
   return c;
 }
+}  // namespace
+
+std::vector<std::string> log_columns(TrainMode mode) { return log_columns_of(train_terms(mode)); }
+std::vector<std::string> log_columns(const TrainOptions& o) { return log_columns_of(train_terms(o)); }
 
 TrainResult train_world_model(const ModelConfig& c, WorldModelParams<double> init, const data::LatentDataset& ds,
                               const TrainOptions& o, std::ostream* out) {
@@ -230,10 +265,16 @@ TrainResult resume_training(const std::string& checkpoint, const ModelConfig& c,
   if (to_json(k.config) != to_json(c))
     throw InputError(checkpoint + ": the checkpoint's model configuration " + to_json_text(k.config) + " differs from --config's");
   const nlohmann::json mine = run_identity(o, ds);
-  for (const auto& [key, value] : mine.items())
-    if (!k.state.run.contains(key) || k.state.run[key] != value)
-      throw InputError(checkpoint + ": the checkpoint was made with " + key + " = " +
-                       (k.state.run.contains(key) ? k.state.run[key].dump() : "?") + ", this run has " + value.dump());
+  std::vector<std::string> keys;
+  for (const auto& [key, value] : mine.items()) keys.push_back(key);
+  for (const auto& [key, value] : optional_identity_defaults())
+    if (!mine.contains(key)) keys.push_back(key);
+  for (const std::string& key : keys) {
+    const nlohmann::json theirs = identity_value(k.state.run, key), value = identity_value(mine, key);
+    if (theirs != value)
+      throw InputError(checkpoint + ": the checkpoint was made with " + key + " = " + (theirs.is_null() ? "?" : theirs.dump()) +
+                       ", this run has " + value.dump());
+  }
   if (k.state.epochs_done > o.epochs)
     throw InputError(checkpoint + ": the checkpoint is at epoch " + std::to_string(k.state.epochs_done) + ", beyond --epochs " +
                      std::to_string(o.epochs));

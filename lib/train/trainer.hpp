@@ -15,6 +15,11 @@
 // row; one printed line. A fresh run also evaluates and logs the instruments of its initial model
 // (centers bound) as epoch 0, the reference point of the run. A non-finite loss or gradient
 // stops the run with an error before the step is applied (the last checkpoint stays valid).
+//
+// `rotation` is the R sub-step's variant of the rollout mode's rollouts, the training loss's and
+// the instruments' alike: boris-reference (the reference's) or cayley or exp
+// (grad::trainable_rotation_variants()). The run's identity (checkpoints) records it when it is
+// not the reference's, as it records the loss weights (among them the optional w_curl_size).
 #pragma once
 #include <cstdint>
 #include <iosfwd>
@@ -45,6 +50,7 @@ struct TrainOptions {
   std::uint64_t seed = 0;
   AdamOptions adam;
   LossConfig loss;
+  RotationVariant rotation = RotationVariant::BorisReference;  // rollout mode only
   Index eval_sequences = 256;  // size of the instrument subset (the first sequences)
   std::string checkpoint_path; // "" : no checkpoints
   std::string log_path;        // "" : no CSV
@@ -77,7 +83,9 @@ TrainResult resume_training(const std::string& checkpoint, const ModelConfig& c,
                             const TrainOptions& o, std::ostream* out);
 
 // The CSV columns of a mode: epoch, seconds, steps, lr, grad_norm, clipped_fraction,
-// train_<term>..., eval_<instrument>...
+// train_<term>..., eval_<instrument>... The second form adds train_curl_size when the options'
+// loss has the curl-size penalty on.
 std::vector<std::string> log_columns(TrainMode mode);
+std::vector<std::string> log_columns(const TrainOptions& o);
 
 }  // namespace cwm::train

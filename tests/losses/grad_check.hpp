@@ -9,6 +9,8 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -83,6 +85,18 @@ template <class F>
   }
   return ::testing::AssertionSuccess();
 }
+
+// d/ds f(s) at s = 0 by central differences extrapolated once (Richardson):
+// (4 D(h/2) - D(h)) / 3 with D(h) = (f(h) - f(-h)) / 2h, error O(h^4). For checks without a Jet
+// forward (the exp rotation) that need relative errors well below 1e-6.
+template <class F>
+double richardson_derivative(const F& f, double h) {
+  auto central = [&](double s) { return (f(s) - f(-s)) / (2 * s); };
+  return (4 * central(h / 2) - central(h)) / 3;
+}
+
+// |a - b| / max(|a|, |b|).
+inline double relative_difference(double a, double b) { return std::abs(a - b) / std::max({std::abs(a), std::abs(b), 1e-300}); }
 
 // sum(g .* m): a scalar probe of a matrix-valued function.
 template <class T>
