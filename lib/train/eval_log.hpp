@@ -36,7 +36,7 @@ struct EvalLogSettings {
   std::uint64_t seed = 0;         // the run's seed (the noise is PhiloxNoise(seed ^ kEvalNoiseKey))
   LossConfig loss;
   std::vector<std::string> terms; // the loss terms, in column order
-  StepParams step_params;         // the rollouts' step (the run's rotation variant among them)
+  RotationVariant rotation = RotationVariant::BorisReference;  // the run's R sub-step (train/trainer.hpp)
   long steps_per_epoch = 1;
   LogProvenance provenance;       // every `# key: value` line
 };

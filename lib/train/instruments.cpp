@@ -26,9 +26,10 @@ Instruments instruments_of(const RolloutOutput<double>& o, const Phase2Batch& ba
 }
 
 Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise,
-                                 std::optional<StepParams> par) {
+                                 RotationVariant rotation) {
   validate_phase2_batch(batch, m.config());
-  return instruments_of(rollout(m, batch.z0, batch.actions, batch.rw0, noise, seed_scheme(), par), batch, m.config());
+  return instruments_of(rollout(m, batch.z0, batch.actions, batch.rw0, noise, seed_scheme(), phase2_step_params(m, rotation)),
+                        batch, m.config());
 }
 
 }  // namespace cwm::train

@@ -4,7 +4,6 @@
 // ratios) and how large the momenta are. The trainer evaluates them after every epoch on a fixed
 // subset with a fixed noise seed, so that epochs are comparable.
 #pragma once
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,8 +29,9 @@ struct Instruments {
 // The instruments of a rollout `o` of `batch` by a model with configuration `c`.
 Instruments instruments_of(const RolloutOutput<double>& o, const Phase2Batch& batch, const ModelConfig& c);
 
-// One forward rollout (step parameters `par`, the model's reference ones by default) and its instruments.
+// One forward rollout and its instruments. The rollout runs the model's reference step with the R
+// sub-step's variant `rotation` (the variant the model is trained with, train/trainer.hpp).
 Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise,
-                                 std::optional<StepParams> par = std::nullopt);
+                                 RotationVariant rotation = RotationVariant::BorisReference);
 
 }  // namespace cwm::train
