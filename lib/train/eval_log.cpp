@@ -59,14 +59,14 @@ void EvalLog::discard_if_fresh() {
 void EvalLog::record(long step, const WorldModel<double>& m, const Phase2Batch& batch) {
   std::vector<double> row = {double(step), double(step) / double(s_.steps_per_epoch)};
   PhiloxNoise<double> loss_noise(s_.seed ^ kEvalNoiseKey);
-  const LossResult L = phase2_loss_and_grad(m, batch, s_.loss, loss_noise, nullptr);
+  const LossResult L = phase2_loss_and_grad(m, batch, s_.loss, loss_noise, nullptr, s_.rotation);
   for (const std::string& t : s_.terms) {
     const auto it = L.terms.find(t);
     if (it == L.terms.end()) throw std::logic_error("the loss reports no term '" + t + "'");
     row.push_back(it->second);
   }
   PhiloxNoise<double> rollout_noise(s_.seed ^ kEvalNoiseKey);
-  const RolloutReadings r = evaluate_with_curl(m, batch, rollout_noise, s_.step_params);
+  const RolloutReadings r = evaluate_with_curl(m, batch, rollout_noise, phase2_step_params(m, s_.rotation));
   for (const auto& [name, v] : r.rollout.named())
     if (!is_term(s_.terms, name)) row.push_back(v);
   for (const auto& [name, v] : r.curl.named()) row.push_back(v);
