@@ -4,3 +4,6 @@ add_library(cwm_integrators STATIC ${CWM_INTEGRATOR_SOURCES} ${CMAKE_CURRENT_SOU
 target_include_directories(cwm_integrators PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(cwm_integrators PUBLIC cwm_core SUNDIALS::cvode_shared SUNDIALS::arkode_shared
                                              SUNDIALS::nvecserial_shared)
+# cwm_core's trainer and tapes name the sub-step variants (substeps/variant_names.cpp, here): the
+# two static libraries depend on each other, and CMake repeats such a cycle on every link line.
+target_link_libraries(cwm_core PUBLIC cwm_integrators)

@@ -11,7 +11,11 @@
 # Configurations (3 seeds each; run <config>-s<k>):
 #   d128-ref      d_model 128, boris-reference R sub-step, data T_c = 0.1: the default model's settings
 #   d32-ref       d_model 32, else the same
+#   d128-cayley   the R sub-step in training (and in the evaluation rollouts) is the Cayley map
+#   d128-exp      ... is exp(2T), the exact flow of the frozen curl
 #   d128-tc0      data made with `make-data --temperature 0` and a model configuration with T_c = 0
+#   d128-penalty  the curl-size penalty on: loss term curl_size = mean ||T||_F^2 over samples, steps
+#                 and R sub-steps, weight w_curl_size = W_CURL (below), the reference's loss otherwise
 # Seeds: s1 = 20261212, the shipped default model's, so d128-ref-s1 is the default model's run
 # itself and its weights must equal results/model/default.weights.safetensors byte for byte
 # (checked below by sha256 of the tensor bytes and the header; the shipped file predates the
@@ -27,6 +31,7 @@
 #
 # Usage: scripts/train-learned-curl.sh [CONFIG|RUN ...]    (default: every configuration)
 #          e.g. scripts/train-learned-curl.sh d32-ref d128-tc0-s2
+#        scripts/train-learned-curl.sh --probe-penalty W...  (the probe that chose W_CURL)
 #        Build dir: $CWM_BUILD_DIR or build; cwm: $CWM_EXE or $BUILD/lib/cwm (not rebuilt here).
 #        A run whose checkpoint exists in $BUILD/learned-curl/ resumes from it (cwm train
 #        --resume); delete the checkpoint to start over.
@@ -45,7 +50,9 @@ RUNS=results/learned_curl/runs
 EPOCHS=80
 EVAL_EVERY=16
 SEEDS=(20261212 20261213 20261214)
-ALL_CONFIGS=(d128-ref d32-ref d128-tc0)
+ALL_CONFIGS=(d128-ref d32-ref d128-cayley d128-exp d128-tc0 d128-penalty)
+W_CURL=100  # the curl-size penalty's weight (header: how it was chosen)
+PROBE_EPOCHS=5
 DATA_TC01="$BUILD/default-model/data.safetensors"
 DATA_TC0="$WORK/data-tc0.safetensors"
 mkdir -p "$WORK" "$RUNS"
@@ -55,16 +62,26 @@ describe() {
   case "$1" in
     d128-ref) echo "128 boris-reference 0.1 0" ;;
     d32-ref) echo "32 boris-reference 0.1 0" ;;
+    d128-cayley) echo "128 cayley 0.1 0" ;;
+    d128-exp) echo "128 exp 0.1 0" ;;
     d128-tc0) echo "128 boris-reference 0 0" ;;
+    d128-penalty) echo "128 boris-reference 0.1 $W_CURL" ;;
     *) echo "unknown configuration '$1' (known: ${ALL_CONFIGS[*]})" >&2; exit 2 ;;
   esac
 }
 
-# The weights a run ships (relative to the source tree), or nothing.
-shipped_weights() {
+# The name under which a run's weights ship in results/model/ (models.json), or nothing.
+shipped_name() {
   case "$1" in
+    d128-penalty-s1) echo curl-penalty ;;
+    d128-tc0-s1) echo tc0 ;;
     *) echo "" ;;
   esac
+}
+shipped_weights() {  # run -> its shipped weights' path relative to the source tree, or nothing
+  local name
+  name=$(shipped_name "$1")
+  [[ -z "$name" ]] || echo "results/model/$name.weights.safetensors"
 }
 
 model_config() {  # config -> model configuration file
@@ -73,6 +90,29 @@ model_config() {  # config -> model configuration file
     d128-tc0) jq '.T_c = 0' results/model/default.config.json > "$WORK/tc0.config.json"; echo "$WORK/tc0.config.json" ;;
     *) echo results/model/default.config.json ;;
   esac
+}
+
+penalty_config() {  # weight -> loss configuration file: the reference's weights plus w_curl_size
+  echo "{\"w_curl_size\": $1}" >"$WORK/penalty-$1.loss.json"
+  echo "$WORK/penalty-$1.loss.json"
+}
+
+# The penalty probe: PROBE_EPOCHS epochs of d128 training at each weight; prints the median |T|
+# (curl_T_q50) of the evaluation log at the probe's last step and its largest over the probe.
+probe_penalty() {
+  local data
+  data=$(data_for d128-ref)
+  for w in "$@"; do
+    "$CWM" train --data "$data" --config results/model/default.config.json --mode rollout \
+      --epochs "$PROBE_EPOCHS" --batch 64 --lr 0.003 --clip 1 --seed "${SEEDS[0]}" \
+      --eval-every "$EVAL_EVERY" --eval-sequences 256 --loss-config "$(penalty_config "$w")" \
+      --checkpoint "$WORK/probe-$w.ckpt.safetensors" --log "$WORK/probe-$w.train.csv" --eval-log "$WORK/probe-$w.eval.csv" \
+      --out "$WORK/probe-$w.weights.safetensors" --no-progress --quiet
+    awk -F, -v w="$w" '/^#/ {next} !h {for (i = 1; i <= NF; i++) c[$i] = i; h = 1; next}
+      {t = $c["curl_T_q50"]; if (t > m) m = t; g = $c["eval_geodesic"]}
+      END {printf "w_curl_size %s: |T| median %.3g at the last step, largest %.3g; eval geodesic %.4f\n", w, t, m, g}' \
+      "$WORK/probe-$w.eval.csv"
+  done
 }
 
 data_for() {  # config -> data file, made if missing
@@ -112,11 +152,21 @@ train_run() {  # config, seed index 1..3
     --eval-every "$EVAL_EVERY" --eval-sequences 256
     --checkpoint "$WORK/$run.ckpt.safetensors" --log "$WORK/$run.train.csv" --eval-log "$WORK/$run.eval.csv"
     --out "$WORK/$run.weights.safetensors" --no-progress --quiet)
+  [[ "$rotation" == boris-reference ]] || args+=(--rotation "$rotation")
+  [[ "$w_curl" == 0 ]] || args+=(--loss-config "$(penalty_config "$w_curl")")
   [[ -f "$WORK/$run.ckpt.safetensors" ]] && args+=(--resume "$WORK/$run.ckpt.safetensors")
   local t0=$SECONDS
   "$CWM" "${args[@]}"
   echo "$run: trained in $((SECONDS - t0)) s"
   cp "$WORK/$run.train.csv" "$WORK/$run.eval.csv" "$RUNS/"
+  local name
+  name=$(shipped_name "$run")
+  if [[ -n "$name" ]]; then
+    cp "$WORK/$run.weights.safetensors" "results/model/$name.weights.safetensors"
+    cp "$cfg" "results/model/$name.config.json"
+    cp "$WORK/$run.train.csv" "results/model/$name.train.csv"
+    echo "$run: shipped as results/model/$name.weights.safetensors"
+  fi
   if [[ "$run" == d128-ref-s1 ]]; then
     if [[ "$(weights_digest "$WORK/$run.weights.safetensors")" == "$(weights_digest results/model/default.weights.safetensors)" ]]; then
       echo "$run: tensors and metadata equal results/model/default.weights.safetensors byte for byte" \
@@ -145,19 +195,28 @@ write_manifest() {
 }
 
 main() {
+  if [[ "${1:-}" == --probe-penalty ]]; then
+    shift
+    probe_penalty "$@"
+    return
+  fi
   local selected=("$@")
   [[ ${#selected[@]} -gt 0 ]] || selected=("${ALL_CONFIGS[@]}")
   for item in "${selected[@]}"; do  # validated before anything runs
     if [[ "$item" =~ ^(.+)-s([123])$ ]]; then describe "${BASH_REMATCH[1]}" >/dev/null; else describe "$item" >/dev/null; fi
   done
-  for item in "${selected[@]}"; do
+  for item in "${selected[@]}"; do  # the manifest after every run, so a batch cut short keeps it current
     if [[ "$item" =~ ^(.+)-s([123])$ ]]; then
       train_run "${BASH_REMATCH[1]}" "${BASH_REMATCH[2]}"
+      write_manifest
     else
-      for k in 1 2 3; do train_run "$item" "$k"; done
+      for k in 1 2 3; do
+        train_run "$item" "$k"
+        write_manifest
+      done
     fi
   done
-  write_manifest
+  write_manifest  # also when nothing ran
 }
 
 # One line, read whole before it runs: editing this file during a sweep cannot derail it.

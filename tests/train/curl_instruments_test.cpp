@@ -6,12 +6,12 @@
 #include <cmath>
 #include <numbers>
 
-#include "data/teacher.hpp"
 #include "integrators/fields/analytic.hpp"
 #include "integrators/fields/field_spec.hpp"
 #include "integrators/stepper.hpp"
 #include "model/model_io.hpp"
 #include "model/rollout.hpp"
+#include "support/training_fixture.hpp"
 #include "train/curl_instruments.hpp"
 #include "train/quantile.hpp"
 
@@ -156,15 +156,11 @@ TEST(CurlInstruments, SummarizeTakesQuantilesOverEverySample) {
 
 // A small model in the Phase-2 setup and a batch of teacher data.
 struct SmallCase {
-  ModelConfig c;
+  ModelConfig c = small_config();
   Phase2Batch batch;
   SmallCase() {
-    c.latent_dim = 4, c.action_dim = 2, c.num_charts = 3, c.d_model = 8, c.use_jump = false;
-    const auto f = fields::make_field<double>("hyperbolic-drive:alpha=0.5+harmonic:omega=2+multiplane-curl:s=2", c.latent_dim);
-    data::TeacherOptions o;
-    o.sequences = 6, o.length = 5, o.seed = 3;
-    const data::LatentDataset ds = data::generate_teacher_data(*f, c, data::step_params_of(c), o);
-    batch = data::rollout_batch(ds, {0, 1, 2, 3, 4, 5});
+    c.use_jump = false;
+    batch = data::rollout_batch(teacher_data(6, 5, 0.0), {0, 1, 2, 3, 4, 5});
   }
 };
 

@@ -12,6 +12,7 @@
 #include "integrators/fields/field_spec.hpp"
 #include "model/model_io.hpp"
 #include "support/run.hpp"
+#include "support/training_fixture.hpp"
 #include "train/curl_instruments.hpp"
 #include "train/eval_log.hpp"
 #include "train/trainer.hpp"
@@ -19,40 +20,11 @@
 namespace cwm::test {
 namespace {
 
-ModelConfig small_config() {
-  ModelConfig c;
-  c.latent_dim = 4, c.action_dim = 2, c.num_charts = 3, c.d_model = 8;
-  return c;
-}
-
-data::LatentDataset teacher_data(Index S, Index T) {
-  const ModelConfig c = small_config();
-  const auto f = fields::make_field<double>("hyperbolic-drive:alpha=0.5+harmonic:omega=2+multiplane-curl:s=2", c.latent_dim);
-  data::TeacherOptions o;
-  o.sequences = S, o.length = T, o.seed = 1, o.jump_probability = 0.0;
-  return data::generate_teacher_data(*f, c, data::step_params_of(c), o);
-}
-
-std::vector<std::string> lines(const std::string& path) {
-  std::ifstream in(path);
-  std::vector<std::string> v;
-  for (std::string l; std::getline(in, l);) v.push_back(l);
-  return v;
-}
-
 std::vector<std::string> split(const std::string& row) {
   std::vector<std::string> v;
   std::stringstream ss(row);
   for (std::string x; std::getline(ss, x, ',');) v.push_back(x);
   return v;
-}
-
-std::vector<std::byte> weights_bytes(WorldModelParams<double> w, const ModelConfig& c) { return io::serialize(state_dict(w, c)); }
-
-// A CSV row of the per-epoch log without its `seconds` column (wall clock).
-std::string without_seconds(const std::string& row) {
-  const size_t a = row.find(','), b = row.find(',', a + 1);
-  return row.substr(0, a) + row.substr(b);
 }
 
 // 40 sequences in batches of 16: 3 steps per epoch; 4 epochs: 12 steps; N = 5 is off the epoch
@@ -68,7 +40,7 @@ train::TrainOptions options(const Scratch& d, const std::string& name) {
 
 TEST(EvalLog, RowsAtStepZeroEveryNStepsAndTheLastHoldTheInstruments) {
   const Scratch d("eval_log_rows");
-  const data::LatentDataset ds = teacher_data(40, 5);
+  const data::LatentDataset ds = teacher_data(40, 5, 0.0);
   const ModelConfig c = small_config();
   const train::TrainOptions o = options(d, "run");
   const train::TrainResult r = train::train_world_model(c, init_params(c, 9), ds, o, nullptr);
@@ -119,7 +91,7 @@ TEST(EvalLog, RowsAtStepZeroEveryNStepsAndTheLastHoldTheInstruments) {
 
 TEST(EvalLog, DoesNotChangeTraining) {
   const Scratch d("eval_log_unchanged");
-  const data::LatentDataset ds = teacher_data(40, 5);
+  const data::LatentDataset ds = teacher_data(40, 5, 0.0);
   const ModelConfig c = small_config();
   const train::TrainOptions with = options(d, "with");
   train::TrainOptions without = options(d, "without");
@@ -138,7 +110,7 @@ TEST(EvalLog, DoesNotChangeTraining) {
 
 TEST(EvalLog, AResumedRunsLogEqualsTheUninterruptedOne) {
   const Scratch d("eval_log_resume");
-  const data::LatentDataset ds = teacher_data(40, 5);
+  const data::LatentDataset ds = teacher_data(40, 5, 0.0);
   const ModelConfig c = small_config();
   const train::TrainOptions full = options(d, "full");
   train::train_world_model(c, init_params(c, 9), ds, full, nullptr);
@@ -164,7 +136,7 @@ TEST(EvalLog, AResumedRunsLogEqualsTheUninterruptedOne) {
 
 TEST(EvalLog, ResumeRefusesAnotherRunsLogOrNone) {
   const Scratch d("eval_log_resume_refuse");
-  const data::LatentDataset ds = teacher_data(40, 5);
+  const data::LatentDataset ds = teacher_data(40, 5, 0.0);
   const ModelConfig c = small_config();
   train::TrainOptions o = options(d, "run");
   o.epochs = 1;
@@ -179,7 +151,7 @@ TEST(EvalLog, ResumeRefusesAnotherRunsLogOrNone) {
 
 TEST(EvalLog, BadOptionsAreInputErrors) {
   const Scratch d("eval_log_bad");
-  const data::LatentDataset ds = teacher_data(16, 4);
+  const data::LatentDataset ds = teacher_data(16, 4, 0.0);
   const ModelConfig c = small_config();
   train::TrainOptions o = options(d, "run");
   o.eval_every = 0;

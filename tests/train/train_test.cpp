@@ -9,6 +9,7 @@
 #include "data/teacher.hpp"
 #include "integrators/fields/field_spec.hpp"
 #include "model/model_io.hpp"
+#include "support/training_fixture.hpp"
 #include "train/checkpoint.hpp"
 #include "train/trainer.hpp"
 
@@ -16,20 +17,6 @@ namespace cwm::test {
 namespace {
 
 namespace fs = std::filesystem;
-
-ModelConfig small_config() {
-  ModelConfig c;  // the default integrator constants (T_c = 0.1, dt = 0.01, N = 3) at small sizes
-  c.latent_dim = 4, c.action_dim = 2, c.num_charts = 3, c.d_model = 8;
-  return c;
-}
-
-data::LatentDataset teacher_data(Index S, Index T, double jump_probability) {
-  const ModelConfig c = small_config();
-  const auto f = fields::make_field<double>("hyperbolic-drive:alpha=0.5+harmonic:omega=2+multiplane-curl:s=2", c.latent_dim);
-  data::TeacherOptions o;
-  o.sequences = S, o.length = T, o.seed = 1, o.jump_probability = jump_probability;
-  return data::generate_teacher_data(*f, c, data::step_params_of(c), o);
-}
 
 struct Dir {
   fs::path p;
@@ -40,21 +27,6 @@ struct Dir {
   ~Dir() { fs::remove_all(p); }
   std::string operator/(const std::string& f) const { return (p / f).string(); }
 };
-
-std::vector<std::string> lines(const std::string& path) {
-  std::ifstream in(path);
-  std::vector<std::string> v;
-  for (std::string l; std::getline(in, l);) v.push_back(l);
-  return v;
-}
-
-// A CSV row without its `seconds` column (the only one that may differ between runs).
-std::string without_seconds(const std::string& row) {
-  const size_t a = row.find(','), b = row.find(',', a + 1);
-  return row.substr(0, a) + row.substr(b);
-}
-
-std::vector<std::byte> weights_bytes(WorldModelParams<double> w, const ModelConfig& c) { return io::serialize(state_dict(w, c)); }
 
 TEST(Train, RolloutModeDrivesTheGeodesicLossWellBelowItsStart) {
   // Jumps off in the data: Phase 2 cannot follow teleports, which would put a floor under the loss.
