@@ -6,4 +6,5 @@ target_link_libraries(cwm_integrators PUBLIC cwm_core SUNDIALS::cvode_shared SUN
                                              SUNDIALS::nvecserial_shared)
 # cwm_core's trainer and tapes name the sub-step variants (substeps/variant_names.cpp, here): the
 # two static libraries depend on each other, and CMake repeats such a cycle on every link line.
-target_link_libraries(cwm_core PUBLIC cwm_integrators)
+# INTERFACE: only what links cwm_core needs this library; cwm_core itself compiles as before.
+target_link_libraries(cwm_core INTERFACE cwm_integrators)

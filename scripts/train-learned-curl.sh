@@ -16,6 +16,12 @@
 #   d128-tc0      data made with `make-data --temperature 0` and a model configuration with T_c = 0
 #   d128-penalty  the curl-size penalty on: loss term curl_size = mean ||T||_F^2 over samples, steps
 #                 and R sub-steps, weight w_curl_size = W_CURL (below), the reference's loss otherwise
+# The penalty's weight, W_CURL = 1, was chosen by the probe `--probe-penalty 1 100 10000`
+# (PROBE_EPOCHS = 5 epochs of d128 at seed s1 each): the median |T| of the evaluation log at the
+# probe's last step was 3.5e-3 (w 1), 5.3e-5 (w 100) and 2.0e-6 (w 10000), the largest over the
+# probe 0.040, 1.2e-3 and 1.3e-5, and the eval geodesic loss 0.1785 for all three. w = 1 is the
+# weakest of them that holds the median at the scale the sweep aims for (1e-3 .. 1e-2; the teacher's
+# own |T| is 2e-4 .. 4e-4); without the penalty the median is 0.1 after one epoch and 56 after 80.
 # Seeds: s1 = 20261212, the shipped default model's, so d128-ref-s1 is the default model's run
 # itself and its weights must equal results/model/default.weights.safetensors byte for byte
 # (checked below by sha256 of the tensor bytes and the header; the shipped file predates the
@@ -51,7 +57,7 @@ EPOCHS=80
 EVAL_EVERY=16
 SEEDS=(20261212 20261213 20261214)
 ALL_CONFIGS=(d128-ref d32-ref d128-cayley d128-exp d128-tc0 d128-penalty)
-W_CURL=100  # the curl-size penalty's weight (header: how it was chosen)
+W_CURL=1  # the curl-size penalty's weight (header: how it was chosen)
 PROBE_EPOCHS=5
 DATA_TC01="$BUILD/default-model/data.safetensors"
 DATA_TC0="$WORK/data-tc0.safetensors"

@@ -38,6 +38,26 @@ train::TrainOptions options(const Scratch& d, const std::string& name) {
   return o;
 }
 
+// What the evaluation log should hold for the trained weights `w`: the run's loss and both
+// instrument sets on the evaluation subset with the evaluation noise, computed directly.
+struct Expected {
+  LossResult loss;
+  train::RolloutReadings readings;
+};
+Expected expected_row(const ModelConfig& c, const WorldModelParams<double>& w, const data::LatentDataset& ds,
+                      const train::TrainOptions& o) {
+  ModelConfig phase2 = c;
+  phase2.use_jump = false;
+  WorldModel<double> m(phase2, w);
+  m.bind_chart_centers(ds.chart_centers);
+  std::vector<Index> rows;
+  for (Index s = 0; s < o.eval_sequences; ++s) rows.push_back(s);
+  const Phase2Batch batch = data::rollout_batch(ds, rows);
+  PhiloxNoise<double> n1(o.seed ^ train::kEvalNoiseKey), n2(o.seed ^ train::kEvalNoiseKey);
+  return {phase2_loss_and_grad(m, batch, o.loss, n1, nullptr, o.rotation),
+          train::evaluate_with_curl(m, batch, n2, phase2_step_params(m, o.rotation))};
+}
+
 TEST(EvalLog, RowsAtStepZeroEveryNStepsAndTheLastHoldTheInstruments) {
   const Scratch d("eval_log_rows");
   const data::LatentDataset ds = teacher_data(40, 5, 0.0);
@@ -61,16 +81,9 @@ TEST(EvalLog, RowsAtStepZeroEveryNStepsAndTheLastHoldTheInstruments) {
   EXPECT_EQ(epochs[1], train::format_number(5.0 / 3.0));
   EXPECT_EQ(epochs[3], "4");
   // The last row measures the trained model: the loss and both instrument sets on the subset.
-  ModelConfig phase2 = c;
-  phase2.use_jump = false;
-  WorldModel<double> m(phase2, r.params);
-  m.bind_chart_centers(ds.chart_centers);
-  std::vector<Index> rows;
-  for (Index s = 0; s < o.eval_sequences; ++s) rows.push_back(s);
-  const Phase2Batch batch = data::rollout_batch(ds, rows);
-  PhiloxNoise<double> n1(o.seed ^ train::kEvalNoiseKey), n2(o.seed ^ train::kEvalNoiseKey);
-  const LossResult L = phase2_loss_and_grad(m, batch, o.loss, n1, nullptr);
-  const train::RolloutReadings want = train::evaluate_with_curl(m, batch, n2, reference_step_params(m));
+  const Expected e = expected_row(c, r.params, ds, o);
+  const LossResult& L = e.loss;
+  const train::RolloutReadings& want = e.readings;
   const std::vector<std::string> last = split(l.back());
   auto cell = [&](const std::string& name) {
     const auto it = std::find(columns.begin(), columns.end(), name);
@@ -87,6 +100,30 @@ TEST(EvalLog, RowsAtStepZeroEveryNStepsAndTheLastHoldTheInstruments) {
   EXPECT_NEAR(cell("eval_geodesic"), want.rollout.geodesic, 1e-12 * want.rollout.geodesic);
   // The per-epoch log's instruments are the eval log's at the epoch's end (step 12).
   EXPECT_EQ(r.epochs.back().eval.geo_miss, want.rollout.geo_miss);
+}
+
+TEST(EvalLog, MeasuresTheRunsRotationAndPenalty) {
+  // A run under the Cayley map with the curl-size penalty: the log has the penalty's term, and
+  // its rollouts use the run's rotation (the curl instruments of the final model under Cayley).
+  const Scratch d("eval_log_rotation");
+  const data::LatentDataset ds = teacher_data(40, 5, 0.0);
+  const ModelConfig c = small_config();
+  train::TrainOptions o = options(d, "run");
+  o.epochs = 2, o.rotation = RotationVariant::Cayley, o.loss.w_curl_size = 1.0;
+  const train::TrainResult r = train::train_world_model(c, init_params(c, 9), ds, o, nullptr);
+  const auto l = lines(o.eval_log_path);
+  size_t k = 0;
+  while (k < l.size() && l[k].rfind("# ", 0) == 0) ++k;
+  const std::vector<std::string> columns = split(l[k]), last = split(l.back());
+  const auto col = [&](const std::string& name) { return size_t(std::find(columns.begin(), columns.end(), name) - columns.begin()); };
+  ASSERT_LT(col("eval_curl_size"), columns.size());
+  const Expected e = expected_row(c, r.params, ds, o);
+  const LossResult& L = e.loss;
+  const train::RolloutReadings& want = e.readings;
+  EXPECT_EQ(std::stod(last[col("eval_curl_size")]), L.terms.at("curl_size"));
+  EXPECT_EQ(std::stod(last[col("curl_ratio_min")]), want.curl.ratio_min);
+  EXPECT_EQ(std::stod(last[col("curl_T_q95")]), want.curl.T_q95);
+  EXPECT_NEAR(want.curl.ratio_min, 1.0, 1e-12);  // Cayley keeps |p|
 }
 
 TEST(EvalLog, DoesNotChangeTraining) {
