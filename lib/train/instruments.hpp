@@ -9,6 +9,7 @@
 
 #include "integrators/noise.hpp"
 #include "losses/phase2.hpp"
+#include "model/rollout.hpp"
 #include "model/world_model.hpp"
 
 namespace cwm::train {
@@ -25,6 +26,12 @@ struct Instruments {
   std::vector<std::pair<std::string, double>> named() const;
 };
 
-Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise);
+// The instruments of a rollout `o` of `batch` by a model with configuration `c`.
+Instruments instruments_of(const RolloutOutput<double>& o, const Phase2Batch& batch, const ModelConfig& c);
+
+// One forward rollout and its instruments. The rollout runs the model's reference step with the R
+// sub-step's variant `rotation` (the variant the model is trained with, train/trainer.hpp).
+Instruments evaluate_instruments(const WorldModel<double>& m, const Phase2Batch& batch, NoiseSource<double>& noise,
+                                 RotationVariant rotation = RotationVariant::BorisReference);
 
 }  // namespace cwm::train
