@@ -1,10 +1,12 @@
-// Reverse passes of the cayley and exp rotation maps of rotation.hpp for one particle: given the
-// generator T (D x D, rotation_generator's (tau/2) beta lambda^-2 F), the momentum p before the
-// rotation and the cotangent g of p+, they accumulate dp += (dp+/dp)^T g and
-// dT += (dp+/dT)^T g. The chain from T into F and z (through lambda) is the caller's, because it
-// is the same for every variant (lib/grad/segment_tape.cpp). The boris-reference map's reverse
-// pass is grad::boris_backward, unchanged since the golden gradients were matched with it.
+// Reverse passes of the trainable rotation maps of rotation.hpp (boris-reference, cayley, exp)
+// for one particle: given the generator T (D x D, rotation_generator's (tau/2) beta lambda^-2 F),
+// the momentum p before the rotation and the cotangent g of p+, they accumulate
+// dp += (dp+/dp)^T g and dT += (dp+/dT)^T g. The chain from T into F and z (through lambda) is
+// the caller's, because it is the same for every variant (grad::rotation_backward).
 //
+//   boris-reference  p' = p + T p, p+ = p + s T p' with s = 2 / (1 + sum T_ij^2): the product rule
+//           through p', T and s (the operations, in their order, of the pass the golden gradients
+//           were matched with, so the reference's training is unchanged bit for bit).
 //   cayley  p+ = (I - T)^-1 (I + T) p = 2 q - p with (I - T) q = p (as the forward, by LU):
 //           with u = (I - T)^-T (2 g):  dp += u - g,  dT += u q^T
 //           (d p+ = 2 (I - T)^-1 dT q, so <g, d p+> = <u q^T, dT>).
@@ -21,6 +23,23 @@
 #include "core/types.hpp"
 
 namespace cwm {
+
+template <class T>
+void boris_reference_row_backward(const Mat<T>& Tm, const Vec<T>& p, const Vec<T>& g, Vec<T>& dp, Mat<T>& dT) {
+  const T t2 = Tm.squaredNorm();
+  const T s = T(2) / (T(1) + t2);
+  const Vec<T> pp = p + Tm * p;
+  // out = p + s T pp
+  dp += g;
+  const T ds = g.dot(Tm * pp);
+  dT += s * g * pp.transpose();
+  const Vec<T> dpp = s * Tm.transpose() * g;
+  // pp = p + T p
+  dp += dpp + Tm.transpose() * dpp;
+  dT += dpp * p.transpose();
+  // s = 2 / (1 + |T|^2)
+  dT += (ds * T(-2) / ((T(1) + t2) * (T(1) + t2))) * T(2) * Tm;
+}
 
 template <class T>
 void cayley_row_backward(const Mat<T>& Tm, const Vec<T>& p, const Vec<T>& g, Vec<T>& dp, Mat<T>& dT) {

@@ -231,38 +231,12 @@ double generator_backward(const M& F, Index b, Index D, double c, double kc, con
 }  // namespace
 
 void boris_backward(const M& z, const M& F, const M& pm, double tau, double beta, const M& g, M& dpm, M& dz, M& dF) {
-  const Index B = pm.rows(), D = pm.cols();
-  const V li2 = geom::lambda_inv_sq(z);
-  const double kc = tau / 2.0 * beta;
-  V dli2(B);
-  for (Index b = 0; b < B; ++b) {
-    const double c = kc * li2(b);
-    const M Tm = rotation_generator(F, b, D, c);
-    const V pb = pm.row(b).transpose();
-    const V gb = g.row(b).transpose();
-    const double t2 = Tm.squaredNorm();
-    const double s = 2.0 / (1.0 + t2);
-    const V pp = pb + Tm * pb;
-    // out = pb + s T pp
-    V dpb = gb;
-    const double ds = gb.dot(Tm * pp);
-    M dT = s * gb * pp.transpose();
-    const V dpp = s * Tm.transpose() * gb;
-    // pp = pb + T pb
-    dpb += dpp + Tm.transpose() * dpp;
-    dT += dpp * pb.transpose();
-    // s = 2 / (1 + |T|^2)
-    dT += (ds * -2.0 / ((1.0 + t2) * (1.0 + t2))) * 2.0 * Tm;
-    dli2(b) = generator_backward(F, b, D, c, kc, dT, dF);
-    dpm.row(b) += dpb.transpose();
-  }
-  geom::lambda_inv_sq_vjp(z, dli2, dz);
+  rotation_backward(z, F, pm, tau, beta, RotationVariant::BorisReference, g, dpm, dz, dF);
 }
 
 void rotation_backward(const M& z, const M& F, const M& pm, double tau, double beta, RotationVariant variant, const M& g,
                        M& dpm, M& dz, M& dF) {
-  if (variant == RotationVariant::BorisReference) return boris_backward(z, F, pm, tau, beta, g, dpm, dz, dF);
-  if (variant != RotationVariant::Cayley && variant != RotationVariant::Exp)
+  if (!is_trainable_rotation(variant))
     throw InputError("rotation_backward: no reverse pass for the rotation '" + to_string(variant) + "'");
   const Index B = pm.rows(), D = pm.cols();
   const V li2 = geom::lambda_inv_sq(z);
@@ -276,8 +250,11 @@ void rotation_backward(const M& z, const M& F, const M& pm, double tau, double b
     const V pb = pm.row(b).transpose();
     const V gb = g.row(b).transpose();
     dT.setZero(), dpb.setZero();
-    if (variant == RotationVariant::Cayley) cayley_row_backward(Tm, pb, gb, dpb, dT);
-    else exp_row_backward(Tm, pb, gb, dpb, dT);
+    switch (variant) {
+      case RotationVariant::Cayley: cayley_row_backward(Tm, pb, gb, dpb, dT); break;
+      case RotationVariant::Exp: exp_row_backward(Tm, pb, gb, dpb, dT); break;
+      default: boris_reference_row_backward(Tm, pb, gb, dpb, dT); break;
+    }
     dli2(b) = generator_backward(F, b, D, c, kc, dT, dF);
     dpm.row(b) += dpb.transpose();
   }

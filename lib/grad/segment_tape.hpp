@@ -92,10 +92,11 @@ void segment_backward(const ModelPlans& P, const StepConstants& k, const Segment
 // also dscale += J^T g.
 void drift_seed_backward(const M& z, const M& p, double tau, double V_alg, const M& g, M& dz, M& dp,
                          const V* scale = nullptr, V* dscale = nullptr);
-// BorisReference rotation of pm at z with curl F over tau: dpm, dz, dF += J^T g.
+// BorisReference rotation of pm at z with curl F over tau: dpm, dz, dF += J^T g
+// (rotation_backward with boris-reference).
 void boris_backward(const M& z, const M& F, const M& pm, double tau, double beta, const M& g, M& dpm, M& dz, M& dF);
 // The rotation of pm at z with curl F over tau by any trainable variant: dpm, dz, dF += J^T g
-// (boris_backward for boris-reference; integrators/substeps/rotation_backward.hpp for the others).
+// (the per-particle kernels are in integrators/substeps/rotation_backward.hpp, beside the forward).
 void rotation_backward(const M& z, const M& F, const M& pm, double tau, double beta, RotationVariant variant, const M& g,
                        M& dpm, M& dz, M& dF);
 // Thermostat p2 = c1 p1 + c2 c(z) xi: dp1, dz (and, with the risk metric's s, dscale) += J^T g.
