@@ -72,7 +72,12 @@ Segment segment_forward(const ModelPlans& P, const StepConstants& k, const M& z0
     st.pr = st.pm;
     if (k.rotation) {
       curl_forward(P, e0, a, st.curl);
-      rotate(st.pr, e0.z, st.curl.F, k.h, k.beta, k.rotation_variant, Metric::Poincare);
+      // The reference's variant as a constant in the only rotate() here, as before the variants
+      // were trainable, so the reference's training stays bit for bit (rotate_trainable.cpp).
+      if (k.rotation_variant == RotationVariant::BorisReference)
+        rotate(st.pr, e0.z, st.curl.F, k.h, k.beta, RotationVariant::BorisReference, Metric::Poincare);
+      else
+        rotate_trainable(st.pr, e0.z, st.curl.F, k.h, k.beta, k.rotation_variant);
     }
     const M f_sol = (st.pr - st.pm) / std::max(k.h, 1e-8);
     st.hodge = hodge_decompose<double>(M(e0.force + f_sol), e0.force, f_sol);
@@ -231,11 +236,44 @@ double generator_backward(const M& F, Index b, Index D, double c, double kc, con
 }  // namespace
 
 void boris_backward(const M& z, const M& F, const M& pm, double tau, double beta, const M& g, M& dpm, M& dz, M& dF) {
-  rotation_backward(z, F, pm, tau, beta, RotationVariant::BorisReference, g, dpm, dz, dF);
+  const Index B = pm.rows(), D = pm.cols();
+  const V li2 = geom::lambda_inv_sq(z);
+  const double kc = tau / 2.0 * beta;
+  V dli2(B);
+  for (Index b = 0; b < B; ++b) {
+    const double c = kc * li2(b);
+    const M Tm = rotation_generator(F, b, D, c);
+    const V pb = pm.row(b).transpose();
+    const V gb = g.row(b).transpose();
+    const double t2 = Tm.squaredNorm();
+    const double s = 2.0 / (1.0 + t2);
+    const V pp = pb + Tm * pb;
+    // out = pb + s T pp
+    V dpb = gb;
+    const double ds = gb.dot(Tm * pp);
+    M dT = s * gb * pp.transpose();
+    const V dpp = s * Tm.transpose() * gb;
+    // pp = pb + T pb
+    dpb += dpp + Tm.transpose() * dpp;
+    dT += dpp * pb.transpose();
+    // s = 2 / (1 + |T|^2)
+    dT += (ds * -2.0 / ((1.0 + t2) * (1.0 + t2))) * 2.0 * Tm;
+    // T = c F_b
+    double dc = 0;
+    for (Index i = 0; i < D; ++i)
+      for (Index j = 0; j < D; ++j) {
+        dF(b, i * D + j) += c * dT(i, j);
+        dc += dT(i, j) * F(b, i * D + j);
+      }
+    dli2(b) = kc * dc;
+    dpm.row(b) += dpb.transpose();
+  }
+  geom::lambda_inv_sq_vjp(z, dli2, dz);
 }
 
 void rotation_backward(const M& z, const M& F, const M& pm, double tau, double beta, RotationVariant variant, const M& g,
                        M& dpm, M& dz, M& dF) {
+  if (variant == RotationVariant::BorisReference) return boris_backward(z, F, pm, tau, beta, g, dpm, dz, dF);
   if (!is_trainable_rotation(variant))
     throw InputError("rotation_backward: no reverse pass for the rotation '" + to_string(variant) + "'");
   const Index B = pm.rows(), D = pm.cols();

@@ -87,6 +87,9 @@ struct SegmentSeeds {
 void segment_backward(const ModelPlans& P, const StepConstants& k, const Segment& seg, const SegmentSeeds& seeds,
                       PlanGrads& pg, M& dz0, M& dp0, M* drw);
 
+// The R sub-step's forward for cayley and exp (the reference's is inlined in segment_forward).
+void rotate_trainable(M& p, const M& z, const M& F, double tau, double beta, RotationVariant variant);
+
 // The sub-steps' reverse passes (exposed for the tests).
 // drift_seed over tau from (z, p): dz, dp += J^T g. With the risk metric's per-row `scale` s,
 // also dscale += J^T g.
