@@ -24,8 +24,13 @@
 // and at half those tolerances.
 //
 // The departures (REFERENCE.md 7), each a named switch of the step:
-//   squash     the CFL squashings psi_{F_max} of the kick and psi_{V_alg} of the drift (l = 0.03 vs
-//              min_length 0); they vanish as h -> 0 at fixed l, but only at first order
+//   squash-kick   the CFL squashing psi_{F_max} of the kick (F_max = 2 gamma l / h vs none)
+//   squash-drift  the CFL squashing psi_{V_alg} of the drift velocity (V_alg = l / h vs none)
+//              Both vanish as h -> 0 at fixed l, but only at first order; switched off together
+//              they are the step at min_length 0 (the thermostat's cap cf_max, the third constant
+//              of l, scales only the noise, which is off at T_c = 0). Kept apart so that the
+//              one-step error can be pinned on one of them: kick squashing only, drift squashing
+//              only, both (deployed) and none (table_squashing.csv).
 //   kick1.5    the seed scheme's 1.5 h of kick per step vs the consistent kick B/4 R B/4 A/2 O A/2 B/2
 //              (the same Boris push, its two half kicks halved, so that B totals 1)
 //   eps        the reference's epsilons and clamps (Mobius epsilon 1e-5, the conformal-factor
@@ -38,10 +43,10 @@
 // Measured: the error d(z_h(t), z_ref(t)) (hyperbolic distance, the geodesic loss's metric) after
 // one step, one frame (n_refine_steps steps), the rollout's horizon (8 frames) and a longer
 // horizon, for every configuration; the error vs h at fixed l for h around 0.01 with least-squares
-// orders and standard errors (studies/common/fit.hpp); and, along the deployed trajectories, |T| =
-// |(h/2) beta lambda^-2 F|_F of every R sub-step and how far the squashings scale the kick and
-// the drift velocity. Whether the trained dynamics approximate a continuous system at this
-// operating point is read off |T| (>> 1: the rotation per step has no continuous meaning) and
+// orders and standard errors (studies/common/fit.hpp); and, along the deployed trajectories, the
+// curl instruments of every R sub-step (train/curl_instruments.hpp: |T| = |(h/2) beta lambda^-2 F|_F,
+// turn angle, |p+|/|p-|) and how far the squashings scale the kick and the drift velocity.
+// Whether the trained dynamics approximate a continuous system at this operating point is read off |T| (>> 1: the rotation per step has no continuous meaning) and
 // whether the error vs h is in an asymptotic regime (consecutive halving orders agree).
 #include <algorithm>
 #include <cctype>
@@ -71,6 +76,8 @@
 #include "model/model_io.hpp"
 #include "model/rollout.hpp"
 #include "train/checkpoint.hpp"
+#include "train/curl_instruments.hpp"
+#include "train/quantile.hpp"
 
 namespace {
 
@@ -132,10 +139,10 @@ struct Config {
 
 // ---- the departures and the step configurations ----
 
-enum Departure { kSquash, kKick, kEps, kBoris, kDepartures };
-const char* const kDepartureNames[kDepartures] = {"squash", "kick1.5", "eps", "boris-ref"};
-const char* const kDepartureDocs[kDepartures] = {"CFL squashings (l vs 0)", "1.5 h kick (vs h)",
-                                                  "reference epsilons (vs exact factors)",
+enum Departure { kSquashKick, kSquashDrift, kKick, kEps, kBoris, kDepartures };
+const char* const kDepartureNames[kDepartures] = {"squash-kick", "squash-drift", "kick1.5", "eps", "boris-ref"};
+const char* const kDepartureDocs[kDepartures] = {"kick squashing (F_max vs none)", "drift squashing (V_alg vs none)",
+                                                  "1.5 h kick (vs h)", "reference epsilons (vs exact factors)",
                                                   "Boris factor (vs exp(2T))"};
 
 // Which departures a configuration keeps (bit i: departure i kept).
@@ -154,22 +161,34 @@ struct StepConfig {
   }
 };
 
-// Deployed, each departure off alone, then off cumulatively (in Departure order): 8 configurations.
+// Deployed, each departure off alone, then off cumulatively (in Departure order): 10 configurations.
 std::vector<StepConfig> step_configs() {
   const unsigned all = (1u << kDepartures) - 1;
   std::vector<StepConfig> out = {{all}};
   for (int d = 0; d < kDepartures; ++d) out.push_back({all & ~(1u << d)});
   for (int d = 1; d < kDepartures; ++d) out.push_back({all >> (d + 1) << (d + 1)});
-  return out;  // {all}, 4 singles, then off:squash+kick, off:squash+kick+eps, all off
+  return out;  // {all}, 5 singles, then off:both squashings, +kick, +eps, all off
 }
 const std::vector<StepConfig> kConfigs = step_configs();
 const StepConfig kDeployed = kConfigs.front();
 const StepConfig kSplitting = kConfigs.back();
-const StepConfig kSquashOff = kConfigs[1];
+// Both squashings off (the step at min_length 0): the first cumulative configuration.
+const StepConfig kSquashOff{kDeployed.kept & ~((1u << kSquashKick) | (1u << kSquashDrift))};
+// The four squashing settings, everything else as deployed: both (deployed), kick only, drift
+// only, none.
+struct SquashSetting {
+  StepConfig sc;
+  const char* name;  // table label
+  const char* key;   // summary-key part
+};
+const SquashSetting kSquashSettings[] = {{kDeployed, "both (deployed)", "both"},
+                                         {{kDeployed.kept & ~(1u << kSquashDrift)}, "kick only", "kick_only"},
+                                         {{kDeployed.kept & ~(1u << kSquashKick)}, "drift only", "drift_only"},
+                                         {kSquashOff, "none", "none"}};
 
-// The cumulative chain: deployed, off:squash, off:squash+kick, ..., all off.
+// The cumulative chain: deployed, off:squash-kick, off:squash-kick+squash-drift, ..., all off.
 std::vector<StepConfig> cumulative_chain() {
-  std::vector<StepConfig> chain = {kDeployed, kSquashOff};
+  std::vector<StepConfig> chain = {kDeployed, kConfigs[1]};  // deployed, the first departure off
   for (size_t i = 1 + kDepartures; i < kConfigs.size(); ++i) chain.push_back(kConfigs[i]);
   return chain;
 }
@@ -178,8 +197,9 @@ std::vector<StepConfig> cumulative_chain() {
 StepParams params_for(const ModelConfig& c, double h, StepConfig sc) {
   ModelConfig at = c;
   at.dt = h;
-  if (!sc.keeps(kSquash)) at.min_length = 0;
   StepParams p = reference_step_params(at);  // the squashing constants from the model's T_c, as deployed
+  if (!sc.keeps(kSquashKick)) p.F_max = 0;   // 0: no squashing (integrators/stepper.hpp)
+  if (!sc.keeps(kSquashDrift)) p.V_alg = 0;
   p.T_c = 0;                                 // zero temperature: c2 = 0, the friction stays
   p.factors = sc.keeps(kEps) ? MetricFactors::Reference : MetricFactors::Exact;
   p.rotation = sc.keeps(kBoris) ? RotationVariant::BorisReference : RotationVariant::Exp;
@@ -220,15 +240,14 @@ Starts data_starts(const WorldModel<double>& m, const Config& cfg, std::uint64_t
   return s;
 }
 
-// ---- what the deployed step does inside: |T| of every R, the squashings' factors ----
+// ---- what the deployed step does inside: the curl instruments, the squashings' factors ----
 
-// Per R sub-step and row: |T|_F = |tau/2 beta lambda^-2| |F|_F with the step's own factors. Per
-// B sub-step: F_max / (F_max + |force - control|), the factor psi scales the kick by; per A
+// Per B sub-step: F_max / (F_max + |force - control|), the factor psi scales the kick by; per A
 // sub-step: V_alg / (V_alg + |lambda^-2 p|), the factor of the drift velocity before its
 // Christoffel correction (the O(tau) correction is left out: this says how hard psi bites).
-class OperatingRecorder {
+class SquashRecorder {
  public:
-  std::vector<double> T, kick_factor, kick_ratio, drift_factor;  // kick_ratio: |force - control| / F_max
+  std::vector<double> kick_factor, kick_ratio, drift_factor;  // kick_ratio: |force - control| / F_max
   void before(const SubStepEvent<double>& e) {
     const StepParams& par = e.c.params();
     if (e.letter() != 'A' || !(par.V_alg > 0)) return;
@@ -246,22 +265,18 @@ class OperatingRecorder {
         kick_ratio.push_back(k.row(b).norm() / par.F_max);
       }
     }
-    if (e.letter() != 'R' || !e.rotated()) return;
-    for (Index b = 0; b < e.z().rows(); ++b) {
-      const double g = inverse_metric_at(e.z().row(b).squaredNorm(), par.geometry());
-      T.push_back(std::abs(e.tau / 2.0 * par.beta_curl * g) * e.curl().row(b).norm());
-    }
   }
 };
 
-// Quantile q of v (linear interpolation between order statistics); NaN when empty.
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const double x = q * double(v.size() - 1);
-  const size_t i = size_t(std::floor(x));
-  return i + 1 < v.size() ? v[i] + (x - double(i)) * (v[i + 1] - v[i]) : v[i];
-}
+// Everything recorded along the deployed trajectories: every R sub-step through the training's
+// curl instruments (the same |T|, turn and norm change learned_curl reports), the squashings'
+// factors through SquashRecorder.
+struct InsideRecord {
+  std::vector<train::CurlSample> curl;
+  SquashRecorder squash;
+};
+
+using train::quantile;
 
 // ---- runs ----
 
@@ -303,7 +318,7 @@ struct Run {
 };
 
 Run run_config(const WorldModel<double>& m, const Starts& s, StepConfig sc, double h, const std::vector<Checkpoint>& at,
-               const Scheme& consistent, OperatingRecorder* recorder) {
+               const Scheme& consistent, InsideRecord* recorder) {
   WorldModelField<double> field(m);
   field.set_context(s.rw, s.a);
   Stepper<double> stepper(sc.keeps(kKick) ? seed_scheme() : consistent, params_for(m.config(), h, sc));
@@ -314,9 +329,10 @@ Run run_config(const WorldModel<double>& m, const Starts& s, StepConfig sc, doub
   auto on_step = [&](const StepState<double>& st) {
     if (next < at.size() && st.step == at[next].steps) r.z.push_back(st.z), ++next;
   };
-  if (recorder)
-    integrate(stepper, z, p, field, noise, at.back().steps, on_step, Phi::Skip, *recorder);
-  else
+  if (recorder) {
+    train::CurlObserver<double> curl(recorder->curl);
+    integrate(stepper, z, p, field, noise, at.back().steps, on_step, Phi::Skip, ObserverList(curl, recorder->squash));
+  } else
     integrate(stepper, z, p, field, noise, at.back().steps, on_step, Phi::Skip);
   return r;
 }
@@ -391,7 +407,7 @@ struct ModelResult {
   bool data_checked = false;
   Reference reference;
   std::vector<Run> runs;  // kConfigs x hs, config-major
-  OperatingRecorder inside;
+  InsideRecord inside;
   double displacement_horizon = 0;  // median d(z0, z_ref(t_H))
   double deployed_displacement_horizon = 0;  // median d(z0, z_h(t_H)) of the deployed step
   Mat<double> z0;
@@ -492,6 +508,15 @@ int main(int argc, char** argv) {
         if (same_time(x.at[i].t, time_of(r, kind, h))) return error_stats(x.z[i], r.reference.at(x.at[i].t));
       return {std::nan(""), std::nan("")};
     };
+    // How far configuration a's state is from configuration b's at step h at a named checkpoint
+    // (median over the batch): the perturbation the departures they differ in make on their own,
+    // without the reference's help.
+    auto shift_at = [&](const ModelResult& r, StepConfig a, StepConfig b, double h, const std::string& kind) -> ErrorStats {
+      const Run &x = find_run(r, a, h), &y = find_run(r, b, h);
+      for (size_t i = 0; i < x.at.size(); ++i)
+        if (same_time(x.at[i].t, time_of(r, kind, h))) return error_stats(x.z[i], y.z[i]);
+      return {std::nan(""), std::nan("")};
+    };
     {
       // reference_displacement: how far the reference itself has moved, d(z0, z_ref(t)) (median).
       CsvWriter w(out.path("errors_t.csv"), header,
@@ -566,6 +591,23 @@ int main(int argc, char** argv) {
       }
       w.close();
     }
+    // The two squashings apart, at h0: kick squashing only, drift squashing only, both, none, the
+    // rest of the step as deployed. "shift": the distance to the unsquashed step's state, i.e. what
+    // the squashings of that row do to the step by themselves.
+    {
+      CsvHeader th = header;
+      th.extra.emplace_back("digits", "3");
+      CsvWriter w(out.path("table_squashing.csv"), th,
+                  {"model", "squashing", "one-step error", "horizon error", "one-step shift from unsquashed",
+                   "horizon shift from unsquashed"});
+      for (const ModelResult& r : results) {
+        const double h0 = r.config.dt;
+        for (const SquashSetting& q : kSquashSettings)
+          w.row({r.model.name, std::string(q.name), error_at(r, q.sc, h0, "step").median, error_at(r, q.sc, h0, "horizon").median,
+                 shift_at(r, q.sc, kSquashOff, h0, "step").median, shift_at(r, q.sc, kSquashOff, h0, "horizon").median});
+      }
+      w.close();
+    }
 
     // ---- summary ----
     Summary sum;
@@ -605,20 +647,30 @@ int main(int argc, char** argv) {
               r.model.name + ": median distance the reference moves over the rollout's horizon", 3);
       sum.add(k + "deployed_displacement_horizon", r.deployed_displacement_horizon,
               r.model.name + ": median distance the deployed step moves over the rollout's horizon", 3);
-      // Inside the deployed step. A model without a curl has no R sub-steps (|T| = 0), one with
-      // min_length 0 no squashing (factor 1, ratio 0).
+      // Inside the deployed step. A model without a curl has no R sub-steps (|T| = 0, no turn, no
+      // norm change), one with min_length 0 no squashing (factor 1, ratio 0).
       auto q_or = [](const std::vector<double>& v, double q, double none) { return v.empty() ? none : quantile(v, q); };
-      sum.add(k + "t_q50", q_or(r.inside.T, 0.5, 0), r.model.name + ": median |T| of the deployed R sub-steps", 3);
-      sum.add(k + "t_q05", q_or(r.inside.T, 0.05, 0), r.model.name + ": 5% quantile of |T|", 3);
-      sum.add(k + "t_max", q_or(r.inside.T, 1.0, 0), r.model.name + ": largest |T|", 3);
-      sum.add(k + "kick_factor_q50", q_or(r.inside.kick_factor, 0.5, 1),
-              r.model.name + ": median factor psi_Fmax scales the kick by", 3);
-      sum.add(k + "kick_over_fmax_q50", q_or(r.inside.kick_ratio, 0.5, 0),
+      const bool rotated = !r.inside.curl.empty();
+      const train::CurlInstruments ci = train::summarize_curl(r.inside.curl);
+      auto curl_or = [&](double v, double none) { return rotated ? v : none; };
+      sum.add(k + "t_q50", curl_or(ci.T_q50, 0), r.model.name + ": median |T| of the deployed R sub-steps", 3);
+      sum.add(k + "t_q05", curl_or(ci.T_q05, 0), r.model.name + ": 5% quantile of |T|", 3);
+      sum.add(k + "t_max", curl_or(ci.T_max, 0), r.model.name + ": largest |T|", 3);
+      sum.add(k + "curl_angle_q50", curl_or(ci.angle_q50, 0),
+              r.model.name + ": median angle the deployed R sub-steps turn p by (rad)", 3);
+      sum.add(k + "curl_ratio_q50", curl_or(ci.ratio_q50, 1), r.model.name + ": median |p+|/|p-| of the deployed R sub-steps", 3);
+      sum.add(k + "curl_friction_q50", curl_or(ci.friction_q50, 0),
+              r.model.name + ": median decay rate of |p| the deployed R sub-steps cause (against gamma)", 3);
+      sum.add(k + "curl_reflect_fraction", curl_or(ci.reflect_fraction, 0),
+              r.model.name + ": fraction of R sub-steps that turn p by more than a right angle", 3);
+      const SquashRecorder& sq = r.inside.squash;
+      sum.add(k + "kick_factor_q50", q_or(sq.kick_factor, 0.5, 1), r.model.name + ": median factor psi_Fmax scales the kick by", 3);
+      sum.add(k + "kick_over_fmax_q50", q_or(sq.kick_ratio, 0.5, 0),
               r.model.name + ": median raw kick |force - control| / F_max", 3);
-      sum.add(k + "kick_factor_min", q_or(r.inside.kick_factor, 0.0, 1), r.model.name + ": smallest kick factor", 3);
-      sum.add(k + "drift_factor_q50", q_or(r.inside.drift_factor, 0.5, 1),
+      sum.add(k + "kick_factor_min", q_or(sq.kick_factor, 0.0, 1), r.model.name + ": smallest kick factor", 3);
+      sum.add(k + "drift_factor_q50", q_or(sq.drift_factor, 0.5, 1),
               r.model.name + ": median factor psi_Valg scales the drift velocity by", 3);
-      sum.add(k + "drift_factor_min", q_or(r.inside.drift_factor, 0.0, 1), r.model.name + ": smallest drift factor", 3);
+      sum.add(k + "drift_factor_min", q_or(sq.drift_factor, 0.0, 1), r.model.name + ": smallest drift factor", 3);
       // Errors of the deployed step, and what remains with every departure off.
       for (const std::string& kind : kCheckpoints) {
         const ErrorStats e = error_at(r, kDeployed, h0, kind), s = error_at(r, kSplitting, h0, kind);
@@ -650,6 +702,18 @@ int main(int argc, char** argv) {
         sum.add(k + "error_horizon_cumulative_" + dk, error_at(r, cumulative_chain()[size_t(d) + 1], h0, "horizon").median,
                 r.model.name + ": horizon error with the departures up to " + kDepartureNames[d] + " off", 2);
       }
+      // The squashings: both off together (the step at min_length 0), and each one's own
+      // perturbation of the step, measured from the unsquashed step (table_squashing.csv).
+      sum.add(k + "error_step_without_squash", error_at(r, kSquashOff, h0, "step").median,
+              r.model.name + ": one-step error with both squashings off", 2);
+      sum.add(k + "error_horizon_without_squash", error_at(r, kSquashOff, h0, "horizon").median,
+              r.model.name + ": horizon error with both squashings off", 2);
+      for (const SquashSetting& q : kSquashSettings) {
+        if (q.sc.kept == kSquashOff.kept) continue;
+        for (const std::string kind : {"step", "horizon"})
+          sum.add(k + "squash_" + q.key + "_shift_" + kind, shift_at(r, q.sc, kSquashOff, h0, kind).median,
+                  r.model.name + ": squashing " + q.name + ", median distance to the unsquashed step's state at the " + kind, 2);
+      }
       // Orders and the asymptotic verdicts: a configuration is asymptotic when the orders of the
       // two finest halvings of h (horizon error) agree within asymptotic_tol and are clearly
       // positive, i.e. its error is falling like a power of h where h is smallest.
@@ -672,7 +736,7 @@ int main(int argc, char** argv) {
         sum.add(k + "asymptotic_" + name, Index(asymptotic[name]),
                 r.model.name + ": 1 if " + name + "'s horizon error falls like a power of h at the finest h", 1);
       }
-      const bool meaningful = q_or(r.inside.T, 1.0, 0) < 1;
+      const bool meaningful = curl_or(ci.T_max, 0) < 1;
       sum.add(k + "rotation_meaningful", Index(meaningful), r.model.name + ": 1 if every |T| < 1 at the operating point", 1);
       sum.add(k + "continuous_limit", Index(asymptotic["splitting"] && meaningful),
               r.model.name + ": 1 if the step's splitting approximates the continuous model at h0 (|T| < 1 and asymptotic)", 1);

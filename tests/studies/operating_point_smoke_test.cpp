@@ -24,7 +24,8 @@ using testing::ScratchDir;
 using testing::slurp;
 using testing::study_executable;
 
-const std::vector<std::string> kCsvs = {"errors_t.csv", "errors_h.csv", "orders.csv", "table_contributions.csv"};
+const std::vector<std::string> kCsvs = {"errors_t.csv", "errors_h.csv", "orders.csv", "table_contributions.csv",
+                                        "table_squashing.csv"};
 
 // The summary-key prefix of a model name ("torch-d32" -> "torch_d32").
 std::string key_of(const std::string& name) {
@@ -78,12 +79,49 @@ TEST(OperatingPointSmoke, QuickRunOnEveryModelIsFiniteAccurateAndThreadIndepende
   for (const StudyModel& m : models) {
     const std::string k = key_of(m.name) + "_";
     for (const std::string key : {"error_step", "error_horizon", "splitting_error_horizon", "t_q50", "order_horizon_deployed",
-                                  "order_horizon_deployed_se", "error_horizon_without_squash", "continuous_limit"})
+                                  "order_horizon_deployed_se", "error_horizon_without_squash", "continuous_limit",
+                                  "error_step_without_squash_kick", "error_step_without_squash_drift",
+                                  "squash_kick_only_shift_step", "squash_drift_only_shift_step", "squash_both_shift_step",
+                                  "curl_angle_q50", "curl_ratio_q50", "curl_friction_q50", "curl_reflect_fraction"})
       EXPECT_TRUE(v.count(k + key)) << "summary has no key " << k + key;
     // The references agree with their half-tolerance solutions far below every error they measure.
     EXPECT_LT(v.at(k + "reference_floor"), 1e-6) << m.name;
     EXPECT_LT(v.at(k + "reference_floor"), 1e-3 * v.at(k + "error_step")) << m.name;
     EXPECT_LT(v.at(k + "reference_floor"), 1e-3 * v.at(k + "splitting_error_horizon")) << m.name;
+  }
+}
+
+// The two squashings apart (table_squashing.csv): four rows per model, each row's errors those of
+// the configuration it names (kick squashing only = drift squashing off, and so on), the
+// unsquashed row no distance from itself, and the squashings' perturbations real at h = 0.01.
+TEST(OperatingPointSmoke, SquashingTableSplitsTheKickAndTheDriftSquashing) {
+  ScratchDir scratch;
+  const fs::path out = scratch.path() / "out";
+  ASSERT_EQ(run_study("operating_point", "--quick --threads 2 --models default,torch-d32 --out-dir '" + out.string() + "'", out), 0)
+      << slurp(out.string() + ".err");
+  const std::map<std::string, double> v = numbers(out / "summary.csv");
+  const CsvTable t = CsvTable::read(out / "table_squashing.csv");
+  for (const std::string model : {"default", "torch-d32"}) {
+    const std::string k = key_of(model) + "_";
+    const CsvTable rows = t.where("model", model);
+    ASSERT_EQ(rows.rows(), 4u) << model;
+    auto cell = [&](const std::string& squashing, const std::string& column) {
+      const std::vector<double> x = rows.where("squashing", squashing).numbers(column);
+      EXPECT_EQ(x.size(), 1u) << model << " " << squashing;
+      return x.empty() ? std::nan("") : x.front();
+    };
+    EXPECT_EQ(cell("both (deployed)", "one-step error"), v.at(k + "error_step")) << model;
+    EXPECT_EQ(cell("kick only", "one-step error"), v.at(k + "error_step_without_squash_drift")) << model;
+    EXPECT_EQ(cell("drift only", "one-step error"), v.at(k + "error_step_without_squash_kick")) << model;
+    EXPECT_EQ(cell("none", "one-step error"), v.at(k + "error_step_without_squash")) << model;
+    EXPECT_EQ(cell("none", "horizon error"), v.at(k + "error_horizon_without_squash")) << model;
+    EXPECT_EQ(cell("none", "one-step shift from unsquashed"), 0.0) << model;
+    EXPECT_EQ(cell("kick only", "one-step shift from unsquashed"), v.at(k + "squash_kick_only_shift_step")) << model;
+    // Both squashings are smooth (psi(x) = X x / (X + |x|) < x for every x != 0), so each one
+    // perturbs the step by itself.
+    EXPECT_GT(v.at(k + "squash_both_shift_step"), 0.0) << model;
+    EXPECT_GT(v.at(k + "squash_kick_only_shift_step"), 0.0) << model;
+    EXPECT_GT(v.at(k + "squash_drift_only_shift_step"), 0.0) << model;
   }
 }
 
