@@ -94,10 +94,15 @@ struct Config {
   int k_min = 2, k_max = 11, wm_k_max = 10;  // h = 2^-k
   double gamma = 1.0;                // friction (T_c = 0: the O step is the exact decay e^{-gamma tau})
   double beta_curl = 1.0;            // analytic fields
-  // The world model runs at wm_beta_scale times its own beta_curl: the trained curl head is so
-  // strong (|beta lambda^-2 F| ~ 1e4 inside the ball) that at its own coupling no h >= 2^-16 is
-  // in the asymptotic regime; the summary reports that rate and the h it would need.
+  // Each world model runs at its own beta_curl when the sweep resolves its own curl: when that
+  // curl turns p by at most wm_resolved_turn radians per step at the finest world-model h
+  // (rate |beta lambda^-2 F|_2 at the start states times 2^-wm_k_max). Otherwise, as for the
+  // default model, whose trained curl is so strong (|beta lambda^-2 F| ~ 1e4 inside the ball) that
+  // no h >= 2^-16 is in the asymptotic regime, it runs at wm_beta_scale times its own beta_curl.
+  // The summary (wm_beta_curl, wm_beta_multiplier), the CSV header (wm_beta_curl line) and the
+  // figure titles say which beta each model ran at.
   double wm_beta_scale = 1e-3;
+  double wm_resolved_turn = 0.01;
   double r_min = 0.2, r_max = 0.5;   // start radii, uniform
   double speed = 0.4;                // Euclidean start speed |dz/dt| = |g p|
   double rtol = 1e-12, atol = 1e-13; // reference tolerances (cvode-adams; arkode-erk checks it)
@@ -120,7 +125,11 @@ struct Config {
         .option("wm_k_max", wm_k_max, "finest step 2^-k on the world model", CLI::Range(3, 16))
         .option("gamma", gamma, "friction", CLI::NonNegativeNumber)
         .value("beta_curl", beta_curl)
-        .option("wm_beta_scale", wm_beta_scale, "world model's beta_curl multiplier", CLI::NonNegativeNumber)
+        .option("wm_beta_scale", wm_beta_scale, "beta_curl multiplier of a world model whose own curl the sweep does not resolve",
+                CLI::NonNegativeNumber)
+        .option("wm_resolved_turn", wm_resolved_turn,
+                "a world model runs at its own beta_curl if its curl turns p by at most this (rad) per finest step",
+                CLI::NonNegativeNumber)
         .value("r_min", r_min)
         .value("r_max", r_max)
         .value("speed", speed)
@@ -313,10 +322,27 @@ struct OrderRow {
 // Where the world-model runs depart from the model's own settings (its beta_curl, T_c and
 // min_length, its encoder's chart weights, its jumps and a free action), for the figure titles.
 // Kept short: a 900-pixel title holds about 115 characters.
-std::string wm_conditions(const Config& cfg, const std::string& model) {
-  return (model == "default" ? std::string("world-model") : model) + ", beta_curl x " + cwm::fields::format_param(cfg.wm_beta_scale) + ", T_c = 0, no bounds/jumps, " +
+std::string wm_conditions(const Config& cfg, const std::string& model, double beta_multiplier) {
+  const std::string beta = beta_multiplier == 1 ? std::string("own beta_curl") : "beta_curl x " + cwm::fields::format_param(beta_multiplier);
+  return (model == "default" ? std::string("world-model") : model) + ", " + beta + ", T_c = 0, no bounds/jumps, " +
          (cfg.wm_chart < 0 ? std::string("uniform charts") : "chart " + std::to_string(cfg.wm_chart)) +
          ", action " + cwm::fields::format_param(cfg.wm_action);
+}
+
+// The stiffness of a field's curl at coupling beta: the largest gyration rate |beta lambda^-2 F|_2
+// (the spectral norm of the antisymmetric generator) over the start states z0.
+double curl_rate(const Field<double>& field, const Mat<double>& z0, double beta) {
+  Mat<double> F;
+  field.curl(z0, F);
+  const int D = int(z0.cols());
+  double rate = 0;
+  for (Index b = 0; b < z0.rows(); ++b) {
+    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Fb(F.row(b).data(), D, D);
+    const double s2 = Eigen::JacobiSVD<Eigen::MatrixXd>(Fb).singularValues()(0);
+    const double l = 2 / (1 - z0.row(b).squaredNorm());  // conformal factor lambda(z)
+    rate = std::max(rate, beta * s2 / (l * l));
+  }
+  return rate;
 }
 
 Figure error_figure(const std::string& title, const fs::path& csv) {
@@ -390,7 +416,7 @@ int main(int argc, char** argv) {
         const Mat<double> rw = fits::chart_weights_row(mc.num_charts, cfg.wm_chart);
         const Mat<double> a = Mat<double>::Constant(1, mc.action_width(), cfg.wm_action);
         fields.push_back(std::make_unique<fits::FixedContextModelField<double>>(model, rw, a));
-        betas.push_back(mc.use_boris ? mc.beta_curl * cfg.wm_beta_scale : 0.0);
+        betas.push_back(mc.use_boris ? mc.beta_curl : 0.0);  // its own; scaled below if the sweep cannot resolve it
       } else {
         fields.push_back(fields::make_field<double>(fc.spec, cfg.dim));
         betas.push_back(cfg.beta_curl);
@@ -409,6 +435,15 @@ int main(int argc, char** argv) {
     }
     auto t_end_of = [&](size_t f) { return cfg.fields[f].world_model ? cfg.wm_t_end : cfg.t_end; };
     auto k_max_of = [&](size_t f) { return cfg.fields[f].world_model ? cfg.wm_k_max : cfg.k_max; };
+    // Each world model's beta: its own where its own curl is resolved at the finest h, else
+    // wm_beta_scale times its own (Config::wm_resolved_turn).
+    std::vector<double> own_rates(nf, 0.0), beta_multipliers(nf, 1.0);
+    for (size_t f = 0; f < nf; ++f) {
+      if (!cfg.fields[f].world_model || betas[f] == 0) continue;
+      own_rates[f] = curl_rate(*fields[f], starts[f].z0, betas[f]);
+      if (own_rates[f] * std::ldexp(1.0, -cfg.wm_k_max) > cfg.wm_resolved_turn) beta_multipliers[f] = cfg.wm_beta_scale;
+      betas[f] *= beta_multipliers[f];
+    }
 
     // Work items: (field, variant).
     struct Item {
@@ -439,7 +474,15 @@ int main(int argc, char** argv) {
     OutputDir out(opt.out_dir);
     nlohmann::json config = table.json();
     config["models"] = models_config(models);
-    const CsvHeader header = make_header(opt, config);
+    CsvHeader header = make_header(opt, config);
+    {
+      std::string line;  // "default 1e-04 (0.001 x own), torch-d32 0.1 (own), ..."
+      for (size_t f = 0; f < nf; ++f)
+        if (cfg.fields[f].world_model)
+          line += (line.empty() ? "" : ", ") + cfg.fields[f].model + " " + cwm::fields::format_param(betas[f]) +
+                  (beta_multipliers[f] == 1 ? std::string(" (own)") : " (" + cwm::fields::format_param(beta_multipliers[f]) + " x own)");
+      if (!line.empty()) header.extra.emplace_back("wm_beta_curl", line);
+    }
 
     // References: accuracy floor and the radius range the trajectories stay in.
     CsvWriter rcsv(out.path("references.csv"), header,
@@ -684,7 +727,9 @@ int main(int argc, char** argv) {
     sum.add("dim", cfg.dim, "dimension of the analytic fields", 3);
     sum.add("batch", cfg.batch, "initial conditions per analytic field", 3);
     sum.add("wm_batch", cfg.wm_batch, "initial conditions on the world model", 3);
-    sum.add("wm_beta_scale", cfg.wm_beta_scale, "multiplier of the world model's own beta_curl in these runs", 3);
+    sum.add("wm_beta_scale", cfg.wm_beta_scale, "multiplier of a world model's own beta_curl where the sweep does not resolve it", 3);
+    sum.add("wm_resolved_turn", cfg.wm_resolved_turn,
+            "largest rotation per finest step (rad) of the own curl at which a world model runs at its own beta_curl", 3);
     sum.add("rtol", cfg.rtol, "relative tolerance of the references", 2);
     sum.add("atol", cfg.atol, "absolute tolerance of the references", 2);
     sum.add("fit_h_max", cfg.fit_h_max, "slopes are fitted over h up to this", 3);
@@ -771,22 +816,13 @@ int main(int argc, char** argv) {
       const ModelConfig& mc = wm_of(fc).config();
       ModelSummary ws(sum, sm);
       ws.add("wm_dim", mc.latent_dim, "latent dimension of the world model", 3);
-      ws.add("wm_beta_curl", betas[wf], "beta_curl of the world-model runs (its own times wm_beta_scale)", 3);
+      ws.add("wm_beta_curl", betas[wf], "beta_curl of the world-model runs (its own, or its own times wm_beta_scale)", 3);
+      ws.add("wm_beta_multiplier", beta_multipliers[wf],
+             "multiplier of the model's own beta_curl in these runs (1: own; wm_beta_scale: own curl not resolved)", 3);
       if (mc.use_boris) {
-        // Stiffness of the model's own curl: the largest gyration rate |beta lambda^-2 F|_2 (the
-        // spectral norm of the antisymmetric generator) over the world-model start states, and the
+        // Stiffness of the model's own curl (curl_rate over the world-model start states), and the
         // h at which its rotation angle per step, rate * h, is 0.1.
-        const Mat<double>& z0 = starts[wf].z0;
-        Mat<double> F;
-        fields[wf]->curl(z0, F);
-        const int D = int(z0.cols());
-        double rate = 0;
-        for (Index b = 0; b < z0.rows(); ++b) {
-          const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Fb(F.row(b).data(), D, D);
-          const double s2 = Eigen::JacobiSVD<Eigen::MatrixXd>(Fb).singularValues()(0);
-          const double l = 2 / (1 - z0.row(b).squaredNorm());  // conformal factor lambda(z)
-          rate = std::max(rate, mc.beta_curl * s2 / (l * l));
-        }
+        const double rate = own_rates[wf];
         ws.add("wm_own_curl_rate", rate, "largest gyration rate |beta lambda^-2 F|_2 of the model's own curl at the start states", 3);
         ws.add("wm_own_curl_h", 0.1 / rate, "the h at which the model's own curl turns p by 0.1 rad per step", 3);
         ws.add("wm_own_curl_angle_dt", rate * mc.dt, "rotation angle per step at the model's own beta_curl and dt", 3);
@@ -821,9 +857,10 @@ int main(int argc, char** argv) {
             "configurations whose class differs from the rule: order 2 iff symmetric, consistent, geodesic drift, "
             "rotation not naive, exact factors; no limit iff the reference Mobius epsilon acts");
     sum.write(out, header);
-    // The paper's side-by-side table of the world models (their curls run at wm_beta_scale x beta).
+    // The paper's side-by-side table of the world models (each at the beta of its wm_beta_multiplier).
     write_models_table(out.path("table_models.csv"), header, sum, models,
-                       {{"own curl rate", "wm_own_curl_rate"},
+                       {{"beta multiplier", "wm_beta_multiplier"},
+                        {"own curl rate", "wm_own_curl_rate"},
                         {"rad per step at own beta and dt", "wm_own_curl_angle_dt"},
                         {"h for 0.1 rad per step", "wm_own_curl_h"},
                         {"BAOAB order", "baoab_wm_order"},
@@ -844,7 +881,7 @@ int main(int argc, char** argv) {
     for (size_t f = 0; f < nf; ++f) {
       const std::string& key = cfg.fields[f].key;
       Figure fig = error_figure(cfg.fields[f].world_model
-                                    ? "presets vs their limits; " + wm_conditions(cfg, cfg.fields[f].model)
+                                    ? "presets vs their limits; " + wm_conditions(cfg, cfg.fields[f].model, beta_multipliers[f])
                                     : "presets (default variants) on " + fields[f]->name() +
                                           ", each against the system it converges to",
                                 ecsv_path);
@@ -883,7 +920,7 @@ int main(int argc, char** argv) {
       if (fc.world_model) rotation_fields.push_back(fc.key);
     for (const std::string& field : rotation_fields) {
       Figure fig = error_figure(is_world_model(field)
-                                    ? "BAOAB rotations vs hamiltonian; " + wm_conditions(cfg, field_case(field).model)
+                                    ? "BAOAB rotations vs hamiltonian; " + wm_conditions(cfg, field_case(field).model, beta_multipliers[size_t(&field_case(field) - cfg.fields.data())])
                                     : "BAOAB with each rotation variant (" + field + "), against the Hamiltonian model",
                                 ecsv_path);
       for (RotationVariant r : kRotations) {

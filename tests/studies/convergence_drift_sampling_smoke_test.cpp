@@ -170,6 +170,41 @@ TEST(S2SmokeFacts, QuickNumbersHaveTheExpectedSizes) {
   EXPECT_NEAR(v.at("flat_seed_x2_exact_max"), 2.0 / 3.0, 1e-12);  // force x 1.5: <x^2> = kT / (1.5 omega^2)
 }
 
+// Each world model runs at its own beta where the sweep resolves its own curl, else at
+// wm_beta_scale times it, and the results say which. With --wm_resolved_turn 1 the quick sweep
+// (finest h 2^-5) resolves torch-d32's curl (about 7 per unit time) but not the default's (about 1e4).
+TEST(S2SmokeFacts, ConvergenceRunsEachWorldModelAtTheBetaItsOwnCurlAllows) {
+  ScratchDir scratch;
+  const fs::path conv = scratch.path() / "convergence_beta";
+  ASSERT_EQ(run(study_binary("convergence").string() + " --quick --threads 2 --models default,torch-d32 --wm_resolved_turn 1" +
+                " --out-dir '" + conv.string() + "' >'" + conv.string() + ".out' 2>'" + conv.string() + ".err' </dev/null"),
+            0)
+      << slurp(conv.string() + ".err");
+  const CsvTable summary = CsvTable::read(conv / "summary.csv");
+  std::map<std::string, double> v;
+  for (const auto& e : cwm::study::read_summary(summary)) {
+    double x = 0;
+    if (cwm::study::parse_double(e.value, x)) v[e.key] = x;
+  }
+  const double scale = v.at("wm_beta_scale"), turn = v.at("wm_resolved_turn"), h_finest = std::ldexp(1.0, -int(v.at("wm_k_max")));
+  EXPECT_EQ(turn, 1.0);
+  for (const std::string& suffix : {std::string(""), std::string("_torch_d32")}) {
+    const double rate = v.at("wm_own_curl_rate" + suffix), mult = v.at("wm_beta_multiplier" + suffix);
+    // The rule, and beta = multiplier x the model's own beta (0.1 for both shipped models).
+    EXPECT_EQ(mult, rate * h_finest <= turn ? 1.0 : scale) << suffix;
+    EXPECT_NEAR(v.at("wm_beta_curl" + suffix), 0.1 * mult, 1e-15) << suffix;
+  }
+  EXPECT_EQ(v.at("wm_beta_multiplier"), scale);           // the default's curl is not resolved
+  EXPECT_EQ(v.at("wm_beta_multiplier_torch_d32"), 1.0);   // torch-d32 runs at its own beta
+  // Every CSV header says which beta each model ran at.
+  for (const std::string f : {"summary.csv", "errors.csv", "table_models.csv"}) {
+    const CsvTable t = CsvTable::read(conv / f);
+    ASSERT_TRUE(t.has_meta("wm_beta_curl")) << f;
+    EXPECT_NE(t.meta("wm_beta_curl").find("torch-d32 0.1 (own)"), std::string::npos) << f << ": " << t.meta("wm_beta_curl");
+    EXPECT_NE(t.meta("wm_beta_curl").find("default 1e-04 (0.001 x own)"), std::string::npos) << f << ": " << t.meta("wm_beta_curl");
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Studies, S2Smoke, ::testing::ValuesIn(cases()),
                          [](const ::testing::TestParamInfo<StudyCase>& i) { return i.param.name; });
 
