@@ -171,12 +171,12 @@ TEST(S2SmokeFacts, QuickNumbersHaveTheExpectedSizes) {
 }
 
 // Each world model runs at its own beta where the sweep resolves its own curl, else at
-// wm_beta_scale times it, and the results say which. With --wm_resolved_turn 1 the quick sweep
+// wm_beta_scale times it, and the results say which. With --wm-resolved-turn 1 the quick sweep
 // (finest h 2^-5) resolves torch-d32's curl (about 7 per unit time) but not the default's (about 1e4).
 TEST(S2SmokeFacts, ConvergenceRunsEachWorldModelAtTheBetaItsOwnCurlAllows) {
   ScratchDir scratch;
   const fs::path conv = scratch.path() / "convergence_beta";
-  ASSERT_EQ(run(study_binary("convergence").string() + " --quick --threads 2 --models default,torch-d32 --wm_resolved_turn 1" +
+  ASSERT_EQ(run(study_binary("convergence").string() + " --quick --threads 2 --models default,torch-d32 --wm-resolved-turn 1" +
                 " --out-dir '" + conv.string() + "' >'" + conv.string() + ".out' 2>'" + conv.string() + ".err' </dev/null"),
             0)
       << slurp(conv.string() + ".err");
