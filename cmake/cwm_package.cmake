@@ -26,6 +26,11 @@ if(CWM_X86_64_V3 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   target_compile_options(cwm_core INTERFACE $<INSTALL_INTERFACE:-march=x86-64-v3>)
 endif()
 target_compile_features(cwm_core INTERFACE cxx_std_20)
+# A sanitized build's static libraries call into the sanitizer runtimes, so a consumer of that
+# install must link them too (the package test runs in scripts/sanitize.sh's build).
+if(CWM_SANITIZE)
+  target_link_options(cwm_core INTERFACE $<INSTALL_INTERFACE:-fsanitize=address,undefined>)
+endif()
 
 install(TARGETS cwm_core cwm_integrators EXPORT cwmTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

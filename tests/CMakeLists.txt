@@ -21,6 +21,9 @@ foreach(src ${CWM_BENCHES})
   cwm_add_benchmark(${name} ${src} LIBS cwm_integrators)
 endforeach()
 
+# Stress near the boundary of the ball (a program with a quick ctest size; scripts/stress.sh).
+add_subdirectory(stress)
+
 # The CMake package: install this build, then configure, build and run a consumer project
 # against the installed tree (tests/package/).
 add_test(NAME cmake_package

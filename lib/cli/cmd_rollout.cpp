@@ -4,6 +4,7 @@
 #include "cli/commands.hpp"
 #include "cli/load_model.hpp"
 #include "model/model_io.hpp"
+#include "model/rollout_finite.hpp"
 #include "model/rollout_io.hpp"
 
 namespace cwm::cli {
@@ -35,6 +36,7 @@ std::function<int()> add_rollout(CLI::App& app) {
     if (in.noise) noise = std::make_unique<TensorNoise<double>>(*in.noise, in.B, m.config().latent_dim);
     else noise = std::make_unique<PhiloxNoise<double>>(o->seed);
     const auto out = rollout(m, in.z0, in.actions, in.rw0, *noise);
+    require_finite_rollout(out);
     io::File f = rollout_outputs(out, m.config());
     f.metadata["weights"] = weights;
     f.metadata["reference_version"] = reference_version_name(m.config().version);

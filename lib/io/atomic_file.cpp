@@ -36,6 +36,23 @@ struct Fd {
 
 std::string errno_text(const char* op) { return std::string(op) + ": " + std::strerror(errno); }
 
+// Renames `tmp` over `path`, then flushes the directory so the new entry survives a crash of the
+// machine too (a killed process needs only the rename). The directory flush is best effort:
+// some filesystems refuse fsync on a directory, and the rename has already happened.
+void rename_and_sync_dir(const std::string& tmp, const std::string& path, bool remove_tmp_on_error) {
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    if (remove_tmp_on_error) fail(path, tmp, "rename: " + ec.message());
+    throw InputError(path + ": cannot write: rename: " + ec.message());
+  }
+  std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (dir.empty()) dir = ".";
+  Fd d;
+  d.fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (d.fd >= 0) ::fsync(d.fd);
+}
+
 }  // namespace
 
 std::string temporary_path_for(const std::string& path) {
@@ -63,13 +80,19 @@ void write_file_atomic(const std::string& path, std::span<const std::byte> bytes
   // close() can report a deferred write error (e.g. on network filesystems): check it.
   if (::close(out.release()) != 0) fail(path, tmp, errno_text("close"));
 
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) fail(path, tmp, "rename: " + ec.message());
+  rename_and_sync_dir(tmp, path, true);
 }
 
 void write_file_atomic(const std::string& path, std::string_view text) {
   write_file_atomic(path, std::as_bytes(std::span<const char>(text.data(), text.size())));
+}
+
+void publish_file_atomic(const std::string& written, const std::string& path) {
+  Fd in;
+  in.fd = ::open(written.c_str(), O_RDONLY | O_CLOEXEC);
+  if (in.fd < 0) throw InputError(path + ": cannot write: open " + written + ": " + std::strerror(errno));
+  if (::fsync(in.fd) != 0) throw InputError(path + ": cannot write: fsync " + written + ": " + std::strerror(errno));
+  rename_and_sync_dir(written, path, false);
 }
 
 }  // namespace cwm::io

@@ -18,4 +18,11 @@ std::string temporary_path_for(const std::string& path);
 void write_file_atomic(const std::string& path, std::span<const std::byte> bytes);
 void write_file_atomic(const std::string& path, std::string_view text);
 
+// The same publication for a file another writer has already written completely at `written`
+// (e.g. a study's staged output, or a file gnuplot wrote): its data are flushed to disk, it is
+// renamed over `path` (same filesystem: `written` must be in the same directory tree) and the
+// directory entry is flushed. On an error `written` is left in place and a cwm::InputError
+// naming `path` is thrown.
+void publish_file_atomic(const std::string& written, const std::string& path);
+
 }  // namespace cwm::io

@@ -19,3 +19,12 @@ add_test(NAME python_module
          COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/tests/python)
 set_tests_properties(python_module PROPERTIES TIMEOUT 600 ENVIRONMENT
   "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CWM_GOLDEN_DIR=${CWM_GOLDEN_DIR};CWM_SOURCE_DIR=${CMAKE_SOURCE_DIR};CWM_BINARY_DIR=${CMAKE_BINARY_DIR}")
+if(CWM_SANITIZE)
+  # An ASan-instrumented extension module needs the ASan runtime loaded before anything else, and
+  # the interpreter is not instrumented: preload libasan. CPython frees none of its own objects at
+  # exit, so leak detection is off for this one test (ASan errors and UBSan still stop it).
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE cwm_libasan
+                  OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set_property(TEST python_module APPEND PROPERTY ENVIRONMENT
+               "LD_PRELOAD=${cwm_libasan}" "ASAN_OPTIONS=detect_leaks=0")
+endif()

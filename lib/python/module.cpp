@@ -24,6 +24,7 @@
 #include "losses/loss_io.hpp"
 #include "model/model_io.hpp"
 #include "model/rollout.hpp"
+#include "model/rollout_finite.hpp"
 #include "model/rollout_io.hpp"
 #include "python/numpy_tensors.hpp"
 
@@ -83,7 +84,9 @@ class Model {
       std::unique_ptr<NoiseSource<double>> src;
       if (in.noise) src = std::make_unique<TensorNoise<double>>(*in.noise, in.B, m_.config().latent_dim);
       else src = std::make_unique<PhiloxNoise<double>>(seed);
-      out = rollout_outputs(cwm::rollout(m_, in.z0, in.actions, in.rw0, *src), m_.config());
+      const RolloutOutput<double> r = cwm::rollout(m_, in.z0, in.actions, in.rw0, *src);
+      require_finite_rollout(r);  // the CLI's check and message (model/rollout_finite.hpp)
+      out = rollout_outputs(r, m_.config());
     }
     return to_dict(out);
   }

@@ -254,8 +254,11 @@ TrainResult run(Session& s, std::ostream* out) {
     rec.eval = evaluate_instruments(s.model, s.eval_batch, eval_noise, o.rotation);
     rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     WorldModelParams<double> w = s.model.params();
-    if (!o.checkpoint_path.empty()) save_checkpoint(o.checkpoint_path, w, s.saved_config, s.adam, s.state);
+    // The log row before the checkpoint: a run killed between the two leaves a row that the
+    // resumed run drops (its epoch is beyond the checkpoint's) and writes again; the other order
+    // would leave the epoch's row missing for good.
     if (log) log->append(log_row(rec, o));
+    if (!o.checkpoint_path.empty()) save_checkpoint(o.checkpoint_path, w, s.saved_config, s.adam, s.state);
     if (out) print_epoch(*out, rec, o.epochs, o);
     result.epochs.push_back(std::move(rec));
   }

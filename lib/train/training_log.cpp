@@ -35,17 +35,20 @@ std::string head_text(const std::vector<std::string>& columns, const LogProvenan
   return s + join(columns) + "\n";
 }
 
-// Rewrites `in` (positioned after its head) to `path` with the rows keep() accepts.
-void keep_rows(std::ifstream& in, const std::string& path, std::string kept, const std::function<bool(double)>& keep) {
+// Rewrites `in` (positioned after its head) to `path` with the rows keep() accepts; returns
+// the text written.
+std::string keep_rows(std::ifstream& in, const std::string& path, std::string kept, const std::function<bool(double)>& keep) {
   for (std::string line; std::getline(in, line);)
     if (!line.empty() && keep(std::strtod(line.c_str(), nullptr))) kept += line + "\n";
   io::write_file_atomic(path, kept);
+  return kept;
 }
 }  // namespace
 
 TrainingLog TrainingLog::create(const std::string& path, std::vector<std::string> columns, const LogProvenance& provenance) {
-  io::write_file_atomic(path, head_text(columns, provenance));
-  return TrainingLog(path, std::move(columns));
+  std::string text = head_text(columns, provenance);
+  io::write_file_atomic(path, text);
+  return TrainingLog(path, std::move(columns), std::move(text));
 }
 
 TrainingLog TrainingLog::resume(const std::string& path, std::vector<std::string> columns, long last_epoch) {
@@ -55,8 +58,8 @@ TrainingLog TrainingLog::resume(const std::string& path, std::vector<std::string
   std::getline(in, header);
   if (header != join(columns))
     throw InputError(path + ": the training log's columns differ from this run's (is it the log of another run?)");
-  keep_rows(in, path, header + "\n", [&](double epoch) { return epoch <= double(last_epoch); });
-  return TrainingLog(path, std::move(columns));
+  std::string text = keep_rows(in, path, header + "\n", [&](double epoch) { return epoch <= double(last_epoch); });
+  return TrainingLog(path, std::move(columns), std::move(text));
 }
 
 TrainingLog TrainingLog::continue_existing(const std::string& path, std::vector<std::string> columns,
@@ -72,18 +75,19 @@ TrainingLog TrainingLog::continue_existing(const std::string& path, std::vector<
   }
   if (head != expected)
     throw InputError(path + ": the log's provenance or columns differ from this run's (is it the log of another run?)");
-  keep_rows(in, path, head, keep);
-  return TrainingLog(path, std::move(columns));
+  std::string text = keep_rows(in, path, head, keep);
+  return TrainingLog(path, std::move(columns), std::move(text));
 }
 
 void TrainingLog::append(const std::vector<double>& row) {
   if (row.size() != columns_.size())
     throw std::logic_error("training log: " + std::to_string(row.size()) + " values for " + std::to_string(columns_.size()) + " columns");
-  std::ofstream out(path_, std::ios::app);
-  for (size_t i = 0; i < row.size(); ++i) out << (i ? "," : "") << format_number(row[i]);
-  out << "\n";
-  out.flush();
-  if (!out) throw InputError(path_ + ": cannot append to the training log");
+  // The whole log is rewritten atomically rather than appended to: an append killed midway
+  // leaves a partial last row, which a resumed run would keep (its epoch can be complete).
+  // The logs are small (a row per epoch or per evaluation), so the rewrite costs nothing.
+  for (size_t i = 0; i < row.size(); ++i) text_ += (i ? "," : "") + format_number(row[i]);
+  text_ += "\n";
+  io::write_file_atomic(path_, text_);
 }
 
 }  // namespace cwm::train

@@ -26,15 +26,18 @@ class TrainingLog {
   static TrainingLog continue_existing(const std::string& path, std::vector<std::string> columns,
                                        const LogProvenance& provenance, const std::function<bool(double)>& keep);
 
-  // Appends one row (as many values as columns) and flushes it to disk.
+  // Appends one row (as many values as columns): the file is replaced atomically by the log
+  // with the row (io/atomic_file.hpp), so it is always a complete log.
   void append(const std::vector<double>& row);
   const std::vector<std::string>& columns() const { return columns_; }
   const std::string& path() const { return path_; }
 
  private:
-  TrainingLog(std::string path, std::vector<std::string> columns) : path_(std::move(path)), columns_(std::move(columns)) {}
+  TrainingLog(std::string path, std::vector<std::string> columns, std::string text)
+      : path_(std::move(path)), columns_(std::move(columns)), text_(std::move(text)) {}
   std::string path_;
   std::vector<std::string> columns_;
+  std::string text_;  // the file's whole content
 };
 
 // "1.25", "0.1", "3e-07" (std::to_chars shortest form).

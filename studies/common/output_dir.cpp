@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "core/types.hpp"
+#include "io/atomic_file.hpp"
 
 namespace cwm::study {
 namespace fs = std::filesystem;
@@ -74,7 +75,7 @@ std::vector<std::string> OutputDir::commit() {
     names.push_back(entry.path().filename().string());
   }
   std::sort(names.begin(), names.end());
-  for (const auto& name : names) fs::rename(staging_ / name, final_ / name);
+  for (const auto& name : names) io::publish_file_atomic((staging_ / name).string(), (final_ / name).string());
   fs::remove(staging_);
   committed_ = true;
   return names;

@@ -10,6 +10,7 @@
 
 #include "common/summary.hpp"
 #include "core/types.hpp"
+#include "io/atomic_file.hpp"
 
 namespace cwm::study {
 namespace fs = std::filesystem;
@@ -54,13 +55,7 @@ void write_if_changed(const fs::path& path, const std::string& text, GeneratedFi
     log.unchanged.push_back(path);
     return;
   }
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-    if (!out) throw InputError("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, path);
+  io::write_file_atomic(path.string(), text);
   log.written.push_back(path);
 }
 
