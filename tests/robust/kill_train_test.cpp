@@ -59,9 +59,13 @@ TEST(KillTrain, EveryKillLeavesCompleteFilesAndResumingEndsBitIdentical) {
   for (std::uint64_t k = 0; k < 8; ++k) {
     killed += run_and_kill_after(command(), full_seconds * kill_fraction(18, k));
     EXPECT_TRUE(unexpected_entries(s.dir, files).empty());
-    if (fs::exists(s / "part.ckpt.safetensors")) EXPECT_NO_THROW(train::load_checkpoint(s / "part.ckpt.safetensors"));
+    if (fs::exists(s / "part.ckpt.safetensors")) {
+      EXPECT_NO_THROW(train::load_checkpoint(s / "part.ckpt.safetensors"));
+    }
     if (fs::exists(s / "part.train.csv")) expect_complete_log(s / "part.train.csv");
-    if (fs::exists(s / "part.safetensors")) EXPECT_NO_THROW(io::read(s / "part.safetensors"));
+    if (fs::exists(s / "part.safetensors")) {
+      EXPECT_NO_THROW(io::read(s / "part.safetensors"));
+    }
   }
   EXPECT_GT(killed, 0) << "no run was still going when its kill came";
   ASSERT_EQ(std::system((command() + " >/dev/null 2>&1").c_str()), 0);
