@@ -252,6 +252,13 @@ TrainResult run(Session& s, std::ostream* out) {
     s.state.epochs_done = epoch;
     PhiloxNoise<double> eval_noise(o.seed ^ kEvalNoiseKey);
     rec.eval = evaluate_instruments(s.model, s.eval_batch, eval_noise, o.rotation);
+    // A step can throw the weights out to where they overflow while the loss it came from was
+    // finite (a huge learning rate); the evaluation after the epoch is the first to see it. Such
+    // weights are neither logged nor checkpointed, so the last checkpoint stays the last good one.
+    if (!std::isfinite(rec.eval.geodesic) || !std::isfinite(rec.eval.geo_miss))
+      throw std::runtime_error("epoch " + std::to_string(epoch) + ": the weights after this epoch give a non-finite evaluation "
+                               "(eval_geodesic = " + std::to_string(rec.eval.geodesic) + "); the last checkpoint is epoch " +
+                               std::to_string(epoch - 1));
     rec.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     WorldModelParams<double> w = s.model.params();
     // The log row before the checkpoint: a run killed between the two leaves a row that the

@@ -85,7 +85,10 @@ void TrainingLog::append(const std::vector<double>& row) {
   // The whole log is rewritten atomically rather than appended to: an append killed midway
   // leaves a partial last row, which a resumed run would keep (its epoch can be complete).
   // The logs are small (a row per epoch or per evaluation), so the rewrite costs nothing.
-  for (size_t i = 0; i < row.size(); ++i) text_ += (i ? "," : "") + format_number(row[i]);
+  for (size_t i = 0; i < row.size(); ++i) {
+    if (i) text_ += ',';
+    text_ += format_number(row[i]);
+  }
   text_ += "\n";
   io::write_file_atomic(path_, text_);
 }

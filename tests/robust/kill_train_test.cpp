@@ -46,7 +46,7 @@ TEST(KillTrain, EveryKillLeavesCompleteFilesAndResumingEndsBitIdentical) {
                 .code,
             0);
   const std::string base = cwm_binary() + " train --data " + (s / "data.safetensors") + " --config " + (s / "config.json") +
-                           " --epochs 12 --batch 8 --lr 0.01 --seed 5 --no-progress --out ";
+                           " --epochs 40 --batch 8 --lr 0.01 --seed 5 --no-progress --out ";
   const double full_seconds = seconds_to_run(base + (s / "full.safetensors"));
   ASSERT_GT(full_seconds, 0);
 
@@ -56,11 +56,12 @@ TEST(KillTrain, EveryKillLeavesCompleteFilesAndResumingEndsBitIdentical) {
   const std::string part = base + (s / "part.safetensors");
   auto command = [&] { return part + (fs::exists(s / "part.ckpt.safetensors") ? " --resume " + (s / "part.ckpt.safetensors") : ""); };
   int killed = 0;
-  for (std::uint64_t k = 0; k < 8; ++k) {
+  std::string reached;  // the checkpoint's epoch after each kill
+  for (std::uint64_t k = 0; k < 12; ++k) {
     killed += run_and_kill_after(command(), full_seconds * kill_fraction(18, k));
     EXPECT_TRUE(unexpected_entries(s.dir, files).empty());
     if (fs::exists(s / "part.ckpt.safetensors")) {
-      EXPECT_NO_THROW(train::load_checkpoint(s / "part.ckpt.safetensors"));
+      EXPECT_NO_THROW(reached += " " + std::to_string(train::load_checkpoint(s / "part.ckpt.safetensors").state.epochs_done));
     }
     if (fs::exists(s / "part.train.csv")) expect_complete_log(s / "part.train.csv");
     if (fs::exists(s / "part.safetensors")) {
@@ -68,6 +69,7 @@ TEST(KillTrain, EveryKillLeavesCompleteFilesAndResumingEndsBitIdentical) {
     }
   }
   EXPECT_GT(killed, 0) << "no run was still going when its kill came";
+  std::printf("train kills: %d of 12 runs killed; checkpoint epochs after each:%s\n", killed, reached.c_str());
   ASSERT_EQ(std::system((command() + " >/dev/null 2>&1").c_str()), 0);
 
   EXPECT_TRUE(slurp(s / "full.safetensors") == slurp(s / "part.safetensors")) << "final weights differ";
@@ -78,9 +80,10 @@ TEST(KillTrain, EveryKillLeavesCompleteFilesAndResumingEndsBitIdentical) {
   for (size_t i = 1; i < a.size(); ++i) EXPECT_EQ(without_seconds(a[i]), without_seconds(b[i])) << "log row " << i;
 }
 
-// A learning rate that drives the loss to NaN/Inf stops the run with one line naming the epoch
-// and the last checkpoint, writes no weights, and leaves the checkpoint and log of the last good
-// epoch exactly as they were.
+// A learning rate that drives the training to NaN/Inf after some good epochs (1e30 here: the
+// weights grow by ~lr a step until the gradient overflows) stops the run with one line naming
+// the epoch and the last checkpoint, writes no weights, and leaves the checkpoint and log of the
+// last good epoch N: byte for byte what a run of N epochs leaves (the log but its clock column).
 TEST(TrainNonFinite, HugeLearningRateStopsCleanlyAndKeepsTheLastGoodCheckpoint) {
   Scratch s("train_non_finite");
   std::ofstream(s / "config.json") << kConfig;
@@ -90,23 +93,26 @@ TEST(TrainNonFinite, HugeLearningRateStopsCleanlyAndKeepsTheLastGoodCheckpoint) 
                 .code,
             0);
   const std::string args = "train --data " + (s / "data.safetensors") + " --config " + (s / "config.json") +
-                           " --batch 8 --seed 5 --out " + (s / "w.safetensors");
-  ASSERT_EQ(run_cwm(args + " --epochs 2 --lr 0.01", s.dir).code, 0);
-  fs::remove(s / "w.safetensors");
-  const std::string ckpt = slurp(s / "w.ckpt.safetensors"), log = slurp(s / "w.train.csv");
-  const auto r = run_cwm(args + " --epochs 6 --lr 1e300 --resume " + (s / "w.ckpt.safetensors"), s.dir);
+                           " --batch 8 --seed 5 --lr 1e30 --out ";
+  const auto r = run_cwm(args + (s / "d.safetensors") + " --epochs 12", s.dir);
   EXPECT_NE(r.code, 0);
   EXPECT_EQ(r.err_lines(), 1) << r.err;
   EXPECT_NE(r.err.find("non-finite"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("the last checkpoint is epoch"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(s / "w.safetensors")) << "no weights from a run that diverged";
-  // Two batches an epoch: the first step of epoch 3 throws the weights out to ~1e300, and the
-  // second batch's loss is no longer finite, before epoch 3 could be checkpointed.
-  EXPECT_EQ(train::load_checkpoint(s / "w.ckpt.safetensors").state.epochs_done, 2);
-  EXPECT_TRUE(slurp(s / "w.ckpt.safetensors") == ckpt) << "the epoch-2 checkpoint was changed";
-  EXPECT_EQ(slurp(s / "w.train.csv"), log);
-  EXPECT_TRUE(unexpected_entries(s.dir, {"config.json", "data.safetensors", "w.ckpt.safetensors", "w.train.csv", "stdout.txt",
-                                         "stderr.txt"})
+  const std::string said = "the last checkpoint is epoch ";
+  const size_t at = r.err.find(said);
+  ASSERT_NE(at, std::string::npos) << r.err;
+  const int good = std::stoi(r.err.substr(at + said.size()));
+  ASSERT_GE(good, 1) << "the run should diverge after some good epochs: " << r.err;
+  EXPECT_FALSE(fs::exists(s / "d.safetensors")) << "no weights from a run that diverged";
+  EXPECT_EQ(train::load_checkpoint(s / "d.ckpt.safetensors").state.epochs_done, good);
+
+  ASSERT_EQ(run_cwm(args + (s / "g.safetensors") + " --epochs " + std::to_string(good), s.dir).code, 0);
+  EXPECT_TRUE(slurp(s / "d.ckpt.safetensors") == slurp(s / "g.ckpt.safetensors")) << "the last good checkpoint differs";
+  const auto a = lines(s / "d.train.csv"), b = lines(s / "g.train.csv");
+  ASSERT_EQ(a.size(), b.size()) << "the log holds exactly the good epochs";
+  for (size_t i = 1; i < a.size(); ++i) EXPECT_EQ(without_seconds(a[i]), without_seconds(b[i])) << "log row " << i;
+  EXPECT_TRUE(unexpected_entries(s.dir, {"config.json", "data.safetensors", "d.ckpt.safetensors", "d.train.csv", "g.safetensors",
+                                         "g.ckpt.safetensors", "g.train.csv", "stdout.txt", "stderr.txt"})
                   .empty());
 }
 

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <limits>
 
 #include "io/safetensors.hpp"
@@ -34,6 +35,19 @@ TEST(RolloutNonFinite, TheCliStopsWithOneNamedLineAndNoOutput) {
                          s.dir);
   expect_clean_failure(r, "rollout: the reference computation produced a non-finite", s / "out.safetensors");
   EXPECT_NE(r.err.find("no output written"), std::string::npos) << r.err;
+}
+
+// The reference's own NaN: energy_var is the unbiased variance over the N sub-steps of a
+// horizon step, 0/0 when the model has n_refine_steps = 1 (PyTorch's var() gives NaN there too).
+TEST(RolloutNonFinite, OneRefinementStepMakesTheReferencesEnergyVarianceNaN) {
+  Scratch s("rollout_n1");
+  std::ofstream(s / "config.json") << R"({"latent_dim": 4, "action_dim": 2, "num_charts": 3, "d_model": 8, "n_refine_steps": 1})";
+  ASSERT_EQ(run_cwm("init --config " + (s / "config.json") + " --seed 3 --out " + (s / "w.safetensors"), s.dir).code, 0);
+  ASSERT_EQ(run_cwm("sample-inputs --weights " + (s / "w.safetensors") + " --batch 4 --horizon 3 --out " + (s / "in.safetensors"), s.dir).code, 0);
+  const auto r = run_cwm("rollout --weights " + (s / "w.safetensors") + " --inputs " + (s / "in.safetensors") + " --out " +
+                             (s / "out.safetensors"),
+                         s.dir);
+  expect_clean_failure(r, "rollout: the reference computation produced a non-finite energy_var", s / "out.safetensors");
 }
 
 TEST(RolloutNonFinite, FiniteOutputsPassAndEachOutputIsChecked) {

@@ -16,9 +16,11 @@
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "core/types.hpp"
 #include "integrators/noise.hpp"
 #include "integrators/schemes/presets.hpp"
 #include "integrators/substeps/variant_names.hpp"
@@ -36,7 +38,7 @@ struct NamedModel {
 };
 
 // The shipped models, then fresh initialisations of the configurations whose code paths differ:
-// V1 and V2, no curl (use_boris false), no jump, the risk-adaptive metric, one refinement step.
+// V1 and V2, no curl (use_boris false), no jump, the risk-adaptive metric, a cold unsquashed one.
 std::vector<NamedModel> stress_models(std::uint64_t seed) {
   std::vector<NamedModel> out;
   const std::string dir = std::string(CWM_SOURCE_DIR) + "/results/model/";
@@ -49,7 +51,10 @@ std::vector<NamedModel> stress_models(std::uint64_t seed) {
       {"fresh-no-curl", {{"d_model", 32}, {"use_boris", false}}},
       {"fresh-no-jump", {{"d_model", 32}, {"use_jump", false}}},
       {"fresh-risk-metric", {{"d_model", 32}, {"risk_metric_alpha", 0.5}}},
-      {"fresh-n1-cold", {{"d_model", 32}, {"n_refine_steps", 1}, {"T_c", 0.0}, {"min_length", 0.0}}},
+      // Two refinement steps, no thermostat, no CFL squashing. (One refinement step is not
+      // stressed: the reference's unbiased energy variance over one sub-step is 0/0, which
+      // `cwm rollout` reports by name, tests/robust/rollout_non_finite_test.cpp.)
+      {"fresh-n2-cold", {{"d_model", 32}, {"n_refine_steps", 2}, {"T_c", 0.0}, {"min_length", 0.0}}},
   };
   for (size_t i = 0; i < fresh.size(); ++i) {
     const ModelConfig c = parse_config(fresh[i].second);
@@ -122,7 +127,7 @@ Inputs extreme_inputs(const ModelConfig& c, Index B, Index H, std::uint64_t seed
 }
 
 struct Tally {
-  long rollouts = 0, combos = 0, non_finite = 0, outside = 0;
+  long rollouts = 0, combos = 0, rejected = 0, non_finite = 0, outside = 0;
   double worst_r = 0;
 };
 
@@ -135,7 +140,16 @@ void run_combo(const NamedModel& nm, const Combo& combo, Index B, Index H, std::
   const std::string what = nm.name + " " + combo.preset->name + " rotation " + to_string(combo.variants.rotation) +
                            " drift " + to_string(combo.variants.drift) + " kick " + to_string(combo.variants.kick) +
                            " factors " + to_string(combo.variants.factors);
-  const RolloutOutput<double> o = rollout(m, in.z0, in.actions, in.rw0, noise, combo.preset->scheme(), par);
+  RolloutOutput<double> o;
+  try {
+    o = rollout(m, in.z0, in.actions, in.rw0, noise, combo.preset->scheme(), par);
+  } catch (const InputError& e) {  // a combination the rollout does not accept, refused by name
+    if (t.rejected++ < 5) std::printf("not accepted  %s: %s\n", what.c_str(), e.what());
+    return;
+  } catch (const std::invalid_argument& e) {  // e.g. the risk-adaptive metric with a geodesic drift
+    if (t.rejected++ < 5) std::printf("not accepted  %s: %s\n", what.c_str(), e.what());
+    return;
+  }
   t.rollouts += B, t.combos += 1;
   try {
     require_finite_rollout(o);
@@ -178,9 +192,11 @@ int main(int argc, char** argv) {
       for (size_t j = 0; j < combos.size(); ++j)
         run_combo(models[i], combos[j], B, horizon, seed * 1000003ull + i * combos.size() + j, t);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("boundary_stress: %ld rollouts (H = %ld) over %zu models x %zu scheme/variant combinations; "
-                "worst |z| = %.17g; non-finite outputs in %ld combinations; positions outside the ball: %ld; %.1f s\n",
-                t.rollouts, horizon, models.size(), combos.size(), t.worst_r, t.non_finite, t.outside, seconds);
+    std::printf("boundary_stress: %ld rollouts (H = %ld) in %ld (model, scheme, variants) cells of %zu models x %zu "
+                "combinations (%ld cells not accepted by the rollout); worst |z| = %.17g; non-finite outputs in %ld cells; "
+                "positions outside the ball: %ld; %.1f s\n",
+                t.rollouts, horizon, t.combos, models.size(), combos.size(), t.rejected, t.worst_r, t.non_finite, t.outside,
+                seconds);
     return t.non_finite == 0 && t.outside == 0 ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "boundary_stress: %s\n", e.what());
