@@ -8,4 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${CWM_BUILD_DIR:-build}
 cmake --build "$BUILD" -j"${CWM_JOBS:-2}" --target boundary_stress
-"$BUILD/tests/stress/boundary_stress" --rollouts "${1:-100000}"
+# 105000 requested so that at least 10^5 are run: the rollouts are spread evenly over the 6720
+# (model, preset, variants) cells, and the 168 cells the rollout refuses by name (the risk-adaptive
+# metric has no geodesic drift) run none.
+"$BUILD/tests/stress/boundary_stress" --rollouts "${1:-105000}"
