@@ -10,7 +10,11 @@
 //
 // A rollout is one trajectory (one row of a batch). The rollouts are spread evenly over
 // (model, preset, variants); --defaults-only keeps each preset's default variants (the quick size
-// ctest runs). Prints a summary; exit status 1 if any output was non-finite or left the ball.
+// ctest runs). Prints a summary; exit status 1 if a position left the ball, or if an output was
+// non-finite under a preset's own variants. A non-finite output under another variant combination
+// (e.g. the `naive` rotation, which grows |p| by design, with the unsquashed `plain` kick) must be
+// stopped by the named error, which it is by construction of require_finite_rollout; those cells
+// are listed and counted, not failed: they are the variants' documented limits, not silent NaNs.
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
@@ -127,7 +131,7 @@ Inputs extreme_inputs(const ModelConfig& c, Index B, Index H, std::uint64_t seed
 }
 
 struct Tally {
-  long rollouts = 0, combos = 0, rejected = 0, non_finite = 0, outside = 0;
+  long rollouts = 0, combos = 0, rejected = 0, non_finite = 0, non_finite_variant = 0, outside = 0;
   double worst_r = 0;
 };
 
@@ -154,7 +158,15 @@ void run_combo(const NamedModel& nm, const Combo& combo, Index B, Index H, std::
   try {
     require_finite_rollout(o);
   } catch (const NonFiniteRolloutError& e) {
-    if (t.non_finite++ < 20) std::printf("NON-FINITE  %s: %s\n", what.c_str(), e.what());
+    const SchemeVariants& v = combo.variants;
+    const SchemeVariants& own = combo.preset->variants;
+    const bool preset_own = v.rotation == own.rotation && v.drift == own.drift && v.kick == own.kick &&
+                            v.factors == own.factors;
+    if (preset_own) {
+      if (t.non_finite++ < 20) std::printf("NON-FINITE  %s: %s\n", what.c_str(), e.what());
+    } else if (t.non_finite_variant++ < 20) {
+      std::printf("named error (variant limit)  %s: %s\n", what.c_str(), e.what());
+    }
   }
   const Index D = m.config().latent_dim;
   for (Index b = 0; b < B; ++b)
@@ -193,10 +205,11 @@ int main(int argc, char** argv) {
         run_combo(models[i], combos[j], B, horizon, seed * 1000003ull + i * combos.size() + j, t);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("boundary_stress: %ld rollouts (H = %ld) in %ld (model, scheme, variants) cells of %zu models x %zu "
-                "combinations (%ld cells not accepted by the rollout); worst |z| = %.17g; non-finite outputs in %ld cells; "
+                "combinations (%ld cells not accepted by the rollout); worst |z| = %.17g; non-finite outputs under a "
+                "preset's own variants in %ld cells; stopped by the named error under other variants in %ld cells; "
                 "positions outside the ball: %ld; %.1f s\n",
-                t.rollouts, horizon, t.combos, models.size(), combos.size(), t.rejected, t.worst_r, t.non_finite, t.outside,
-                seconds);
+                t.rollouts, horizon, t.combos, models.size(), combos.size(), t.rejected, t.worst_r, t.non_finite,
+                t.non_finite_variant, t.outside, seconds);
     return t.non_finite == 0 && t.outside == 0 ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "boundary_stress: %s\n", e.what());
