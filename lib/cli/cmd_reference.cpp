@@ -1,82 +1,22 @@
 // cwm reference: the continuous-time reference solution (SUNDIALS or Boost.Odeint) of the
 // `stated` or `hamiltonian` model at T_c = 0 from an initial state, written as safetensors.
-#include <cmath>
-
+// The run itself is integrators/reference/reference_run.hpp (shared with cwm.reference in Python).
 #include "cli/commands.hpp"
 #include "cli/load_model.hpp"
-#include "integrators/fields/field_spec.hpp"
-#include "integrators/fields/world_model_spec.hpp"
-#include "integrators/reference/solvers.hpp"
+#include "integrators/reference/reference_run.hpp"
 #include "io/safetensors.hpp"
 
 namespace cwm::cli {
 
 namespace {
 
-struct ReferenceOptions {
-  std::string model, solver, field, weights, metric = "poincare", init, out;
-  std::string reference_version;
-  double gamma = 0.0, beta_curl = 1.0, t_end = 0, rtol = 1e-10, atol = 1e-10;
+// The options are the library's (integrators/reference/reference_run.hpp) plus the output path.
+struct ReferenceOptions : reference::ReferenceOptions {
+  std::string out;
 };
 
-std::string solver_list() {
-  std::string s;
-  for (const auto& n : reference::solver_names()) {
-    if (!s.empty()) s += ", ";
-    s += n;
-  }
-  return s;
-}
-
 int run_reference(const ReferenceOptions& o) {
-  const reference::ModelKind kind = reference::parse_model_kind(o.model);
-  const reference::MetricKind metric = reference::parse_metric(o.metric);
-  bool known = false;
-  for (const auto& n : reference::solver_names()) known = known || n == o.solver;
-  if (!known) throw InputError("unknown reference solver '" + o.solver + "' (known: " + solver_list() + ")");
-  if (!(o.t_end > 0) || !std::isfinite(o.t_end)) throw InputError("--t-end must be positive and finite");
-  if (!(o.rtol > 0) || !(o.atol > 0)) throw InputError("--rtol and --atol must be positive");
-  if (!(o.gamma >= 0) || !std::isfinite(o.gamma)) throw InputError("--gamma must be >= 0, got " + std::to_string(o.gamma));
-  if (!std::isfinite(o.beta_curl)) throw InputError("--beta-curl must be finite");
-
-  const io::File f = io::read(o.init);
-  for (const char* name : {"z", "p"})
-    if (f.at(name).shape.size() != 2)
-      throw InputError(o.init + ": tensor '" + name + "' has shape " + io::shape_string(f.at(name).shape) +
-                       ", expected [B, D]");
-  const Mat<double> z = io::as_matrix(f.at("z"), "z", f.at("z").shape);
-  const Mat<double> p = io::as_matrix(f.at("p"), "p", f.at("z").shape);
-  if (z.size() == 0) throw InputError(o.init + ": the state is empty");
-  if (!z.allFinite() || !p.allFinite()) throw InputError(o.init + ": z or p is not finite");
-  if (metric == reference::MetricKind::poincare)
-    for (Index b = 0; b < z.rows(); ++b)
-      if (!(z.row(b).norm() < 1.0))
-        throw InputError(o.init + ": particle " + std::to_string(b) + " is outside the ball (|z| = " +
-                         std::to_string(z.row(b).norm()) + ")");
-
-  fields::install_world_model_field<double>(o.weights, o.reference_version);
-  const auto field = fields::make_field<double>(o.field, int(z.cols()));
-  const reference::ContinuousModel model(*field, {kind, metric, o.gamma, o.beta_curl});
-  const reference::Solution s = reference::solve(model, o.solver, z, p, o.t_end, o.rtol, o.atol);
-
-  io::File out;
-  out.tensors["z"] = io::from_matrix(s.z, {s.z.rows(), s.z.cols()});
-  out.tensors["p"] = io::from_matrix(s.p, {s.p.rows(), s.p.cols()});
-  auto& md = out.metadata;
-  md["model"] = reference::to_string(kind);
-  md["metric"] = reference::to_string(metric);
-  md["solver"] = o.solver;
-  md["field"] = field->name();
-  if (fields::spec_uses_world_model(o.field)) md["weights"] = o.weights;
-  md["gamma"] = std::to_string(o.gamma);
-  md["beta_curl"] = std::to_string(o.beta_curl);
-  md["t_end"] = std::to_string(o.t_end);
-  md["rtol"] = std::to_string(o.rtol);
-  md["atol"] = std::to_string(o.atol);
-  md["init"] = o.init;
-  md["steps"] = std::to_string(s.steps);
-  md["rhs_evals"] = std::to_string(s.rhs_evals);
-  io::write_atomic(o.out, out);
+  io::write_atomic(o.out, reference::run_reference(reference::prepare_reference(o)));
   return 0;
 }
 
