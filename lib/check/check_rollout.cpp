@@ -10,6 +10,7 @@
 #include <map>
 #include <sstream>
 
+#include "check/substep_trace.hpp"
 #include "model/model_io.hpp"
 #include "model/rollout.hpp"
 
@@ -22,6 +23,12 @@ OtherDType parse_other_dtype(const std::string& s) {
 }
 
 const char* other_dtype_name(OtherDType d) { return d == OtherDType::Float32 ? "float32" : "float64"; }
+
+const io::Tensor* find_other(const io::File& f, const std::string& name) {
+  if (f.has("output." + name)) return &f.at("output." + name);
+  if (f.has(name)) return &f.at(name);
+  return nullptr;
+}
 
 namespace {
 
@@ -59,22 +66,6 @@ struct OtherStates {
 };
 
 template <class T>
-RolloutOutput<double> widen(const RolloutOutput<T>& o) {
-  RolloutOutput<double> w;
-  w.B = o.B, w.H = o.H;
-  w.z_trajectory = cast<double>(o.z_trajectory), w.momenta = cast<double>(o.momenta);
-  w.chart_logits = cast<double>(o.chart_logits), w.jumped = o.jumped, w.phi_eff = cast<double>(o.phi_eff);
-  w.hodge_conservative_ratio = cast<double>(o.hodge_conservative_ratio);
-  w.hodge_solenoidal_ratio = cast<double>(o.hodge_solenoidal_ratio);
-  w.hodge_harmonic_ratio = cast<double>(o.hodge_harmonic_ratio);
-  w.hodge_harmonic_forces = cast<double>(o.hodge_harmonic_forces);
-  w.router_weights_final = cast<double>(o.router_weights_final);
-  w.energy = cast<double>(o.energy);
-  w.energy_var = double(o.energy_var);
-  return w;
-}
-
-template <class T>
 std::unique_ptr<NoiseSource<T>> step_noise(const RolloutInputs& in, Index t, Index per_step) {
   if (!in.noise) return std::make_unique<ZeroNoise<T>>();
   const auto first = in.noise->begin() + t * per_step;
@@ -96,16 +87,25 @@ StepStart restart_state(const WorldModel<double>& m, const RolloutInputs& in, co
   return st;
 }
 
-// The oracle's rollout at scalar T: whole, or each step restarted from the other side's state.
+// The oracle's rollout at scalar T: whole, or each step restarted from the other side's state;
+// with `trace`, its state after every sub-step is recorded there.
 template <class T>
 RolloutOutput<double> oracle(const WorldModel<T>& m, const WorldModel<double>& md, const RolloutInputs& in,
-                             const OtherStates* restart) {
+                             const OtherStates* restart, SubStepTrace* trace = nullptr) {
   const ModelConfig& c = m.config();
   const Index B = in.B, H = in.H, D = c.latent_dim, K = c.num_charts, A = c.action_width(), N = c.n_refine_steps;
+  // One step from (z, p, rw): recorded into `trace` from horizon step t's first sub-step, or not.
+  const auto run = [&](Index t, const Mat<T>& z, const Mat<T>& p, const Mat<T>& a, const Mat<T>& rw, NoiseSource<T>& noise) {
+    if (!trace) return widen(rollout_from(m, z, p, a, rw, noise));
+    TraceRecorder<T> recorder(*trace);
+    recorder.seek(t);
+    return widen(rollout_from(m, z, p, a, rw, noise, seed_scheme(), std::nullopt, recorder));
+  };
   if (!restart) {
     auto noise = in.noise ? std::unique_ptr<NoiseSource<T>>(std::make_unique<TensorNoise<T>>(*in.noise, B, D))
                           : std::unique_ptr<NoiseSource<T>>(std::make_unique<ZeroNoise<T>>());
-    return widen(rollout(m, cast<T>(in.z0), cast<T>(in.actions), cast<T>(in.rw0), *noise));
+    const Mat<T> z0 = cast<T>(in.z0);
+    return run(0, z0, m.momentum_init(z0), cast<T>(in.actions), cast<T>(in.rw0), *noise);
   }
   RolloutOutput<double> o;
   o.B = B, o.H = H;
@@ -120,8 +120,7 @@ RolloutOutput<double> oracle(const WorldModel<T>& m, const WorldModel<double>& m
     auto noise = step_noise<T>(in, t, N * B * D);
     // At t = 0 the momentum is the model's own momentum_init at this scalar, as in a whole rollout.
     const Mat<T> p0 = t == 0 ? m.momentum_init(cast<T>(st.z)) : cast<T>(st.p);
-    const RolloutOutput<double> s = widen(
-        rollout_from(m, cast<T>(st.z), p0, cast<T>(Mat<double>(in.actions.middleCols(t * A, A))), cast<T>(st.rw), *noise));
+    const RolloutOutput<double> s = run(t, cast<T>(st.z), p0, cast<T>(Mat<double>(in.actions.middleCols(t * A, A))), cast<T>(st.rw), *noise);
     o.z_trajectory.middleCols(t * D, D) = s.z_trajectory, o.momenta.middleCols(t * D, D) = s.momenta;
     o.chart_logits.middleCols(t * K, K) = s.chart_logits;
     for (Index b = 0; b < B; ++b) o.jumped[b * H + t] = s.jumped[b];
@@ -136,13 +135,6 @@ RolloutOutput<double> oracle(const WorldModel<T>& m, const WorldModel<double>& m
   }
   o.energy_var = var_sum / double(H);
   return o;
-}
-
-// A tensor of the other side's file, "output.<name>" or "<name>", as doubles in row-major order.
-const io::Tensor* find_other(const io::File& f, const std::string& name) {
-  if (f.has("output." + name)) return &f.at("output." + name);
-  if (f.has(name)) return &f.at(name);
-  return nullptr;
 }
 
 double top_two_gap(const Mat<double>& m, Index b) {
@@ -199,10 +191,16 @@ CheckReport check_rollout(const WorldModel<double>& m, const RolloutInputs& in, 
           throw InputError("the other side's z_trajectory leaves the ball at b=" + std::to_string(b) + " t=" + std::to_string(t) +
                            ": step-wise mode cannot restart from it");
 
+  // The other side's sub-step traces, when it gives them: the oracle then records its own.
+  const Index S = c.n_refine_steps * static_cast<Index>(seed_scheme().steps.size());
+  const std::optional<SubStepTrace> trace_other = read_other_trace(other, H, S, B, D);
+  std::optional<SubStepTrace> trace_ref, trace_flt;
+  if (trace_other) trace_ref.emplace(H, S, B, D), trace_flt.emplace(H, S, B, D);
+
   const OtherStates* restart = o.stepwise ? &states : nullptr;
-  const RolloutOutput<double> ref = oracle(m, m, in, restart);
+  const RolloutOutput<double> ref = oracle(m, m, in, restart, trace_ref ? &*trace_ref : nullptr);
   const WorldModel<float> mf(c, cast_params<float>(m.params(), c));
-  const RolloutOutput<double> flt = oracle(mf, m, in, restart);
+  const RolloutOutput<double> flt = oracle(mf, m, in, restart, trace_flt ? &*trace_flt : nullptr);
   const io::File ref_file = rollout_outputs(ref, c), flt_file = rollout_outputs(flt, c);
 
   // excluded(b, t): the element no longer describes the same path, after a jump flip within
@@ -349,6 +347,22 @@ CheckReport check_rollout(const WorldModel<double>& m, const RolloutInputs& in, 
       }
     }
     r.rows.push_back(row);
+  }
+
+  // The traces name the sub-step: of the earliest step where they fail, unless an operation that
+  // comes before the integrator in that step (chart predictor, jump) fails there already.
+  if (trace_other) {
+    TraceComparison tc = compare_traces(*trace_ref, *trace_flt, *trace_other, o.dtype, excluded, float_excluded);
+    for (TensorRow& row : tc.rows) {
+      r.pass = r.pass && row.pass;
+      r.rows.push_back(std::move(row));
+    }
+    const int integrator_order = step_tensor("z_trajectory")->order;
+    if (tc.first && (!r.first || tc.first->t < r.first->t || (tc.first->t == r.first->t && best_order >= integrator_order))) {
+      const Scheme scheme = seed_scheme();
+      r.first = Departure{tc.first->t, "the integrator's " + substep_name(scheme, c.n_refine_steps, tc.first->s), tc.first->tensor,
+                          tc.first->at, static_cast<int>(tc.first->s), scheme.steps[size_t(tc.first->s) % scheme.steps.size()].op};
+    }
   }
   return r;
 }

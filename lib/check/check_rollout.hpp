@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "io/safetensors.hpp"
+#include "model/rollout.hpp"
 #include "model/rollout_io.hpp"
 #include "model/world_model.hpp"
 
@@ -76,6 +77,8 @@ struct Departure {
   Index t = 0;
   std::string operation;  // "chart predictor", "jump decision", ...
   std::string tensor, at;
+  int substep = -1;       // with sub-step traces (substep_trace.hpp): the sub-step s in [0, S), else -1
+  char letter = 0;        // its letter (B, R, A, O)
 };
 
 struct CheckReport {
@@ -87,11 +90,34 @@ struct CheckReport {
   bool pass = true;
 };
 
+// Sub-step traces: when the other side's outputs also hold trace.z and trace.p (substep_trace.hpp),
+// they are compared too and the first departure names the sub-step.
+//
 // InputError when a provided tensor's shape differs from the oracle's, or when the inputs carry no
 // input.noise although the model's thermostat draws (T_c > 0): the other side's draws cannot then
 // be reproduced.
 CheckReport check_rollout(const WorldModel<double>& m, const RolloutInputs& in, const io::File& other,
                           const CheckOptions& o);
+
+// A rollout's outputs at scalar T (cwm's float path) in double, as the comparison reads them.
+template <class T>
+RolloutOutput<double> widen(const RolloutOutput<T>& o) {
+  RolloutOutput<double> w;
+  w.B = o.B, w.H = o.H;
+  w.z_trajectory = cast<double>(o.z_trajectory), w.momenta = cast<double>(o.momenta);
+  w.chart_logits = cast<double>(o.chart_logits), w.jumped = o.jumped, w.phi_eff = cast<double>(o.phi_eff);
+  w.hodge_conservative_ratio = cast<double>(o.hodge_conservative_ratio);
+  w.hodge_solenoidal_ratio = cast<double>(o.hodge_solenoidal_ratio);
+  w.hodge_harmonic_ratio = cast<double>(o.hodge_harmonic_ratio);
+  w.hodge_harmonic_forces = cast<double>(o.hodge_harmonic_forces);
+  w.router_weights_final = cast<double>(o.router_weights_final);
+  w.energy = cast<double>(o.energy);
+  w.energy_var = double(o.energy_var);
+  return w;
+}
+
+// A tensor of the other side's file, "output.<name>" or "<name>" (nullptr when it has neither).
+const io::Tensor* find_other(const io::File& f, const std::string& name);
 
 // The report as the table `cwm check` prints: a header, one row per tensor, the jump flips, the
 // first departure and the verdict line.

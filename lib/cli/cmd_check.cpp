@@ -24,7 +24,8 @@ std::function<int()> add_check(CLI::App& app) {
   s->add_option("--weights", o->weights, "weights the other implementation ran (safetensors state dict); default: the shipped model");
   s->add_option("--inputs", o->inputs, "its inputs: input.z0, input.actions, input.rw0 and the injected input.noise [H,N,B,D]")
       ->required();
-  s->add_option("--outputs", o->outputs, "its outputs under the reference names (output.* as in the golden files, or as cwm rollout writes)")
+  s->add_option("--outputs", o->outputs, "its outputs under the reference names (output.* as in the golden files, or as cwm rollout writes); "
+                "optionally trace.z, trace.p [H, S, B, D], its state after every sub-step, to name the sub-step where they part")
       ->required();
   s->add_option("--dtype", o->dtype, "the other implementation's dtype: float32 or float64")->capture_default_str();
   s->add_flag("--stepwise", o->stepwise, "restart every horizon step from the other side's z, p and router weights");

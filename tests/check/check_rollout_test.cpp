@@ -1,10 +1,12 @@
 // check_rollout: the PyTorch implementation's own golden outputs agree with the oracle at float64
 // (whole and step-wise), cwm's float path agrees at float32 and not at float64, a perturbation of
-// one tensor at one step is named with its step and operation, wrong weights disagree, and a jump
-// decision flipped at a rounding-level tie is reported as such, not as a failure.
+// one tensor at one step is named with its step and operation (and with sub-step traces, its
+// sub-step), wrong weights disagree, and a jump decision flipped at a rounding-level tie is
+// reported as such, not as a failure.
 #include <gtest/gtest.h>
 
 #include "check/check_rollout.hpp"
+#include "check/substep_trace.hpp"
 #include "model/model_io.hpp"
 #include "model/rollout.hpp"
 #include "support/golden.hpp"
@@ -63,16 +65,7 @@ io::File float_outputs(const Golden& g, const RolloutInputs& in) {
   const WorldModel<float> mf(g.config, cast_params<float>(m.params(), g.config));
   TensorNoise<float> noise(*in.noise, in.B, g.config.latent_dim);
   const RolloutOutput<float> of = rollout(mf, cast<float>(in.z0), cast<float>(in.actions), cast<float>(in.rw0), noise);
-  RolloutOutput<double> o;
-  o.B = of.B, o.H = of.H;
-  o.z_trajectory = cast<double>(of.z_trajectory), o.momenta = cast<double>(of.momenta);
-  o.chart_logits = cast<double>(of.chart_logits), o.jumped = of.jumped, o.phi_eff = cast<double>(of.phi_eff);
-  o.hodge_conservative_ratio = cast<double>(of.hodge_conservative_ratio);
-  o.hodge_solenoidal_ratio = cast<double>(of.hodge_solenoidal_ratio);
-  o.hodge_harmonic_ratio = cast<double>(of.hodge_harmonic_ratio);
-  o.hodge_harmonic_forces = cast<double>(of.hodge_harmonic_forces);
-  o.router_weights_final = cast<double>(of.router_weights_final), o.energy_var = of.energy_var;
-  return rollout_outputs(o, g.config, "output.");
+  return rollout_outputs(check::widen(of), g.config, "output.");
 }
 
 TEST(CheckRollout, FloatPathAgreesAtFloat32AndNotAtFloat64) {
@@ -132,6 +125,97 @@ TEST(CheckRollout, PerturbationIsPinnedToItsStepAndOperation) {
   const CheckReport r = check::check_rollout(g.model(), in, f, opts(OtherDType::Float64, true));
   EXPECT_EQ(row(r, "phi_eff").failing, 1);
   EXPECT_TRUE(row(r, "z_trajectory").pass);
+}
+
+// The oracle's (or its float path's) outputs with sub-step traces trace.z, trace.p [H, S, B, D].
+template <class T>
+io::File outputs_with_trace(const Golden& g, const RolloutInputs& in) {
+  const WorldModel<double> md = g.model();
+  const WorldModel<T> m(g.config, cast_params<T>(md.params(), g.config));
+  const Index S = g.config.n_refine_steps * static_cast<Index>(seed_scheme().steps.size());
+  check::SubStepTrace trace(in.H, S, in.B, g.config.latent_dim);
+  check::TraceRecorder<T> recorder(trace);
+  TensorNoise<T> noise(*in.noise, in.B, g.config.latent_dim);
+  const RolloutOutput<T> o =
+      rollout(m, cast<T>(in.z0), cast<T>(in.actions), cast<T>(in.rw0), noise, seed_scheme(), std::nullopt, recorder);
+  io::File f = rollout_outputs(check::widen(o), g.config, "output.");
+  const std::vector<int64_t> shape{in.H, S, in.B, g.config.latent_dim};
+  f.tensors[check::kTraceZ] = io::Tensor::from_doubles(io::DType::F64, shape, trace.z);
+  f.tensors[check::kTraceP] = io::Tensor::from_doubles(io::DType::F64, shape, trace.p);
+  return f;
+}
+
+// A port that departs at one sub-step (here: its O step of horizon step 2 moves one coordinate of
+// p, and everything after it in that step carries the change) is named down to that sub-step, in
+// whole and step-wise mode; the oracle's own traces and the float path's agree.
+TEST(CheckRollout, SubStepTracesNameTheSubStep) {
+  for (const std::string name : {"default", "v2/default"}) {
+    const Golden g(name);
+    const RolloutInputs in = read_rollout_inputs(g.io, g.config, g.name);
+    const Index H = in.H, B = in.B, D = g.config.latent_dim, N = g.config.n_refine_steps;
+    const Index L = static_cast<Index>(seed_scheme().steps.size()), S = N * L;
+    ASSERT_GE(H, 3);
+    ASSERT_EQ(seed_scheme().steps[4].op, 'O');
+    const io::File exact = outputs_with_trace<double>(g, in);
+    for (bool stepwise : {false, true}) {
+      const CheckReport ok = check::check_rollout(g.model(), in, exact, opts(OtherDType::Float64, stepwise));
+      EXPECT_TRUE(ok.pass) << name << "\n" << check::format_report(ok);
+      EXPECT_EQ(row(ok, "trace.z").compared, H * S * B * D);
+      const CheckReport f32 = check::check_rollout(g.model(), in, outputs_with_trace<float>(g, in), opts(OtherDType::Float32, stepwise));
+      EXPECT_TRUE(f32.pass) << name << "\n" << check::format_report(f32);
+    }
+    // The departure: sub-step s0 = L + 4 (the O of the second BAOAB step when N > 1, else of the
+    // first) of horizon step 2, sample 1, coordinate 0 of p; later sub-steps of the step and the
+    // step's outputs carry it.
+    const Index t0 = 2, s0 = (N > 1 ? L : 0) + 4, b0 = 1;
+    io::File f = exact;
+    std::vector<double> p = f.at(check::kTraceP).to_doubles();
+    for (Index s = s0; s < S; ++s) p[size_t(((t0 * S + s) * B + b0) * D)] += 1e-6;
+    f.tensors[check::kTraceP] = io::Tensor::from_doubles(io::DType::F64, f.at(check::kTraceP).shape, p);
+    Mat<double> momenta = io::as_matrix(f.at("output.momenta"), "momenta", {B, H, D});  // [B, H*D]
+    momenta(b0, t0 * D) += 1e-6;
+    f.tensors["output.momenta"] = io::from_matrix(momenta, f.at("output.momenta").shape);
+    for (bool stepwise : {false, true}) {
+      const CheckReport r = check::check_rollout(g.model(), in, f, opts(OtherDType::Float64, stepwise));
+      ASSERT_FALSE(r.pass);
+      ASSERT_TRUE(r.first);
+      EXPECT_EQ(r.first->t, t0) << check::format_report(r);
+      EXPECT_EQ(r.first->substep, s0) << check::format_report(r);
+      EXPECT_EQ(r.first->letter, 'O');
+      EXPECT_EQ(r.first->tensor, "trace.p");
+      EXPECT_EQ(r.first->at, "b=1 t=2 s=" + std::to_string(s0) + " i=0");
+      EXPECT_EQ(r.first->operation, "the integrator's " + check::substep_name(seed_scheme(), N, s0));
+      EXPECT_TRUE(row(r, "trace.z").pass || stepwise) << check::format_report(r);  // whole: z is untouched
+      EXPECT_NE(check::format_report(r).find("first departure: horizon step 2, the integrator's sub-step " +
+                                             std::to_string(s0) + " (O"),
+                std::string::npos)
+          << check::format_report(r);
+    }
+  }
+  EXPECT_EQ(check::substep_name(seed_scheme(), 1, 4), "sub-step 4 (O)");
+  EXPECT_EQ(check::substep_name(seed_scheme(), 3, 11), "sub-step 11 (O; letter 4 of BAOAB step 1 of 3)");
+}
+
+// Without traces nothing changes: no trace rows, no sub-step named; half a trace or a wrong shape
+// is refused.
+TEST(CheckRollout, TracesAreOptional) {
+  const Golden g("default");
+  const RolloutInputs in = read_rollout_inputs(g.io, g.config, g.name);
+  io::File f = outputs_of(g);
+  Mat<double> x = g.get("output.z_trajectory");
+  x(1, 2 * g.config.latent_dim) += 1e-6;
+  f.tensors["output.z_trajectory"] = io::from_matrix(x, g.shape("output.z_trajectory"));
+  const CheckReport r = check::check_rollout(g.model(), in, f, opts(OtherDType::Float64, false));
+  ASSERT_TRUE(r.first);
+  EXPECT_EQ(r.first->substep, -1);
+  EXPECT_EQ(r.first->operation, "the integrator's sub-steps (z)");
+  for (const auto& row : r.rows) EXPECT_EQ(row.name.rfind("trace.", 0), std::string::npos);
+  io::File half = outputs_with_trace<double>(g, in);
+  half.tensors.erase(check::kTraceP);
+  EXPECT_THROW(check::check_rollout(g.model(), in, half, opts(OtherDType::Float64, false)), InputError);
+  io::File wrong = outputs_with_trace<double>(g, in);
+  wrong.tensors[check::kTraceP] = io::from_matrix(Mat<double>::Zero(2, 2), {2, 2});
+  EXPECT_THROW(check::check_rollout(g.model(), in, wrong, opts(OtherDType::Float64, false)), InputError);
 }
 
 TEST(CheckRollout, WrongWeightsDisagree) {
