@@ -66,21 +66,12 @@ RolloutInputs read_rollout_inputs(const io::File& f, const ModelConfig& c, const
 }
 
 io::File rollout_outputs(const RolloutOutput<double>& o, const ModelConfig& c, const std::string& prefix) {
-  const int64_t B = o.B, H = o.H, D = c.latent_dim, K = c.num_charts;
+  const int64_t B = o.B, H = o.H;
   io::File f;
-  auto put = [&](const std::string& n, const Mat<double>& m, std::vector<int64_t> shape) {
+  visit_rollout_matrices(o, c, [&](const std::string& n, const Mat<double>& m, std::vector<int64_t> shape) {
     f.tensors[prefix + n] = io::from_matrix(m, std::move(shape));
-  };
-  put("z_trajectory", o.z_trajectory, {B, H, D});
-  put("momenta", o.momenta, {B, H, D});
-  put("chart_logits", o.chart_logits, {B, H, K});
-  put("phi_eff", o.phi_eff, {B, H, 1});
-  put("router_weights_final", o.router_weights_final, {B, K});
-  put("energy_var", Mat<double>::Constant(1, 1, o.energy_var), {1});
-  put("hodge_conservative_ratio", o.hodge_conservative_ratio, {B, H});
-  put("hodge_solenoidal_ratio", o.hodge_solenoidal_ratio, {B, H});
-  put("hodge_harmonic_ratio", o.hodge_harmonic_ratio, {B, H});
-  put("hodge_harmonic_forces", o.hodge_harmonic_forces, {B, H, D});
+  });
+  f.tensors[prefix + "energy_var"] = io::from_matrix(Mat<double>::Constant(1, 1, o.energy_var), {1});
   std::vector<int64_t> j(o.jumped.begin(), o.jumped.end());
   f.tensors[prefix + "jumped"] = io::Tensor::from_int64(io::DType::U8, {B, H}, j);
   f.metadata["config"] = to_json_text(c);

@@ -3,20 +3,25 @@
 //   cwm.load(path) -> {name: ndarray}            cwm.metadata(path) -> {str: str}
 //   cwm.save(path, tensors, metadata={})         (atomic, as every cwm output)
 //   cwm.Model(state_dict, config) / cwm.Model.load(path)
-//     .rollout(z0, actions, rw0, noise=None, seed=0) -> the outputs `cwm rollout` writes
+//     .rollout(z0, actions, rw0, noise=None, seed=0, trace=False) -> the outputs `cwm rollout` writes
+//                                                   (+ trace.z, trace.p: every sub-step's state)
 //     .loss(inputs, loss_config=None, seed=0)       -> loss.* and grad.* under the golden names
 //     .potential / .control / .curl / .chart_logits / .momentum_init / .boltzmann_logits
 //   cwm.check(model, inputs, outputs, dtype="float64", stepwise=False) -> report dict
+//   cwm.simulate(scheme, field, dt, steps, ...) / cwm.reference(model, solver, field, t_end, init, ...)
+//                                                 (simulation_bindings.cpp)
 //   cwm.schemes(), cwm.__version__, cwm.reference_versions
 //
 // Every input is turned into the same safetensors tensors the CLI reads and validated by the
 // same code, so a bad input raises cwm.InputError (a ValueError) with the CLI's one-line message.
-// Arrays are copied once on the way in and once on the way out; the GIL is released while the
-// model computes.
+// Arrays are copied once on the way in and once on the way out (rollout's outputs not at all: numpy
+// takes over the matrices); the GIL is released while the model computes.
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
 #include "check/check_rollout.hpp"
+#include "check/substep_trace.hpp"
+#include "core/allocator.hpp"
 #include "integrators/noise.hpp"
 #include "integrators/schemes/presets.hpp"
 #include "io/safetensors.hpp"
@@ -26,6 +31,7 @@
 #include "model/rollout.hpp"
 #include "model/rollout_io.hpp"
 #include "python/numpy_tensors.hpp"
+#include "python/simulation_bindings.hpp"
 
 namespace py = pybind11;
 
@@ -39,7 +45,7 @@ std::string json_text(const py::object& config) {
 
 std::optional<ReferenceVersion> version_of(const std::optional<std::string>& v) {
   if (!v) return std::nullopt;
-  return parse_reference_version(*v, "reference_version");
+  return parse_reference_version(*v, "--reference-version");  // the CLI's words, as every message here
 }
 
 // A [rows, cols] float array argument of a sub-module, validated like a file's tensor.
@@ -72,20 +78,42 @@ class Model {
   std::string reference_version() const { return reference_version_name(m_.config().version); }
 
   py::dict rollout(const py::object& z0, const py::object& actions, const py::object& rw0, const py::object& noise,
-                   std::uint64_t seed) const {
+                   std::uint64_t seed, bool trace) const {
     py::dict tensors;
     tensors["input.z0"] = z0, tensors["input.actions"] = actions, tensors["input.rw0"] = rw0;
     if (!noise.is_none()) tensors["input.noise"] = noise;
     const RolloutInputs in = read_rollout_inputs(to_file(tensors, py::dict(), "inputs"), m_.config(), "inputs");
-    io::File out;
+    RolloutOutput<double> out;
+    std::optional<check::SubStepTrace> t;
     {
       py::gil_scoped_release release;
       std::unique_ptr<NoiseSource<double>> src;
       if (in.noise) src = std::make_unique<TensorNoise<double>>(*in.noise, in.B, m_.config().latent_dim);
       else src = std::make_unique<PhiloxNoise<double>>(seed);
-      out = rollout_outputs(cwm::rollout(m_, in.z0, in.actions, in.rw0, *src), m_.config());
+      if (!trace) {
+        out = cwm::rollout(m_, in.z0, in.actions, in.rw0, *src);
+      } else {  // the state after every sub-step, as cwm.check reads a port's (check/substep_trace.hpp)
+        t.emplace(in.H, m_.config().n_refine_steps * static_cast<Index>(seed_scheme().steps.size()), in.B, m_.config().latent_dim);
+        check::TraceRecorder<double> recorder(*t);
+        out = cwm::rollout(m_, in.z0, in.actions, in.rw0, *src, seed_scheme(), std::nullopt, recorder);
+      }
     }
-    return to_dict(out);
+    // The outputs `cwm rollout` writes (model/rollout_io.hpp), the matrices handed to numpy as
+    // they are instead of copied three times on the way through an io::File (call overhead).
+    py::dict d;
+    visit_rollout_matrices(out, m_.config(), [&](const char* name, Mat<double>& m, const std::vector<int64_t>& shape) {
+      d[name] = adopt_matrix(std::move(m), shape);
+    });
+    d["energy_var"] = adopt_matrix(Mat<double>::Constant(1, 1, out.energy_var), {1});
+    py::array_t<uint8_t> jumped({static_cast<py::ssize_t>(out.B), static_cast<py::ssize_t>(out.H)});
+    std::copy(out.jumped.begin(), out.jumped.end(), jumped.mutable_data());
+    d["jumped"] = jumped;
+    if (t) {
+      const std::vector<int64_t> shape{t->H, t->S, t->B, t->D};
+      d[check::kTraceZ] = to_array(io::Tensor::from_doubles(io::DType::F64, shape, t->z));
+      d[check::kTraceP] = to_array(io::Tensor::from_doubles(io::DType::F64, shape, t->p));
+    }
+    return d;
   }
 
   py::dict loss(const py::dict& inputs, const py::object& loss_config, std::uint64_t seed) const {
@@ -202,6 +230,8 @@ py::dict check(const Model& model, const py::dict& inputs, const py::dict& outpu
   if (r.first) {
     py::dict f;
     f["step"] = r.first->t, f["operation"] = r.first->operation, f["tensor"] = r.first->tensor, f["at"] = r.first->at;
+    f["substep"] = r.first->substep >= 0 ? py::object(py::int_(r.first->substep)) : py::object(py::none());
+    f["letter"] = r.first->substep >= 0 ? py::object(py::str(std::string(1, r.first->letter))) : py::object(py::none());
     d["first_departure"] = f;
   } else {
     d["first_departure"] = py::none();
@@ -215,6 +245,10 @@ py::dict check(const Model& model, const py::dict& inputs, const py::dict& outpu
 PYBIND11_MODULE(cwm, m) {
   using namespace cwm;
   using cwm::python::Model;
+  // As the cwm executable does at start-up (core/allocator.hpp): without it a B = 256 rollout in
+  // the interpreter maps and faults in fresh pages for every batch temporary, which made
+  // model.rollout tens of ms slower than the same rollout in C++ (CPU time, torch-d32, B = 256).
+  tune_allocator_for_batches();
   m.doc() = "cwm: the covariant geometric world model's reference-exact oracle (C++), for ports and their tests";
   m.attr("__version__") = CWM_VERSION;
   m.attr("reference_versions") = py::make_tuple(reference_version_name(ReferenceVersion::V1), reference_version_name(ReferenceVersion::V2));
@@ -245,6 +279,8 @@ PYBIND11_MODULE(cwm, m) {
         },
         "The scheme presets: {name: (letters, description)}");
 
+  python::add_simulation_functions(m);
+
   py::class_<Model>(m, "Model", "A world model of either reference version")
       .def(py::init(&Model::from_state_dict), py::arg("state_dict"), py::arg("config"), py::arg("reference_version") = py::none(),
            "From {PyTorch name: ndarray} and the constructor arguments (dict or JSON text)")
@@ -253,7 +289,9 @@ PYBIND11_MODULE(cwm, m) {
       .def_property_readonly("config", &Model::config)
       .def_property_readonly("reference_version", &Model::reference_version)
       .def("rollout", &Model::rollout, py::arg("z0"), py::arg("actions"), py::arg("rw0"), py::arg("noise") = py::none(),
-           py::arg("seed") = 0, "The reference's forward rollout; noise [H, N, B, D] or Philox(seed) draws")
+           py::arg("seed") = 0, py::arg("trace") = false,
+           "The reference's forward rollout; noise [H, N, B, D] or Philox(seed) draws; trace=True adds the state after "
+           "every sub-step as trace.z, trace.p [H, S, B, D]")
       .def("loss", &Model::loss, py::arg("inputs"), py::arg("loss_config") = py::none(), py::arg("seed") = 0,
            "Phase-2 and geodesic-diffusion losses with their gradients, from golden-named inputs")
       .def("potential", &Model::potential, py::arg("z"), py::arg("rw"))

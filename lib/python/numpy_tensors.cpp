@@ -50,6 +50,12 @@ py::array to_array(const io::Tensor& t) {
   return a;
 }
 
+py::array adopt_matrix(Mat<double>&& m, const std::vector<int64_t>& shape) {
+  auto* owned = new Mat<double>(std::move(m));
+  py::capsule owner(owned, [](void* p) { delete static_cast<Mat<double>*>(p); });
+  return py::array(py::dtype::of<double>(), std::vector<py::ssize_t>(shape.begin(), shape.end()), owned->data(), owner);
+}
+
 io::File to_file(const py::dict& tensors, const py::dict& metadata, const std::string& what) {
   io::File f;
   f.source = what;

@@ -6,6 +6,7 @@
 
 #include <string>
 
+#include "core/types.hpp"
 #include "io/safetensors.hpp"
 
 namespace cwm::python {
@@ -16,6 +17,10 @@ namespace py = pybind11;
 // InputError naming `name`. Non-contiguous arrays are made C-contiguous (one copy).
 io::Tensor to_tensor(const py::handle& array, const std::string& name);
 py::array to_array(const io::Tensor& t);
+
+// A float64 array of `shape` that takes over m's storage (no copy; the array owns the matrix).
+// Mat is row-major, so its storage is the tensor in C order.
+py::array adopt_matrix(Mat<double>&& m, const std::vector<int64_t>& shape);
 
 // {name: array} <-> io::File (metadata: {str: str}).
 io::File to_file(const py::dict& tensors, const py::dict& metadata, const std::string& what);

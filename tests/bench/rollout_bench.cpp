@@ -1,13 +1,18 @@
 // World-model rollout speed (issue 2): H = 8, N = 3, D = 16, A = 6, K = 8, B in {1, 64, 256},
 // d_model in {32, 128}, double and float, one thread. Reports ms per rollout, analytic flops,
 // GFLOP/s, the fraction of one core's AVX2-FMA peak and the speed-up over the PyTorch reference.
+// BM_RolloutTorchD32 is the call the Python module's model.rollout makes (issue 16 item 4), the
+// figure scripts/python-overhead.py measures the module's overhead against.
 //   ./build/tests/rollout_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
+
+#include <cstdlib>
 
 #include "core/allocator.hpp"
 #include "model/flop_count.hpp"
 #include "model/model_io.hpp"
 #include "model/rollout.hpp"
+#include "model/rollout_io.hpp"
 
 namespace {
 
@@ -62,6 +67,36 @@ void add_args(benchmark::internal::Benchmark* b) {
 
 BENCHMARK_TEMPLATE(BM_Rollout, double)->Apply(add_args);
 BENCHMARK_TEMPLATE(BM_Rollout, float)->Apply(add_args);
+
+// The shipped d_model-32 model (results/model/torch-d32), H = 8, with the thermostat's Philox(0)
+// draws: exactly what model.rollout(z0, actions, rw0, seed=0) computes in Python, without the
+// module's validation and conversions. With CWM_BENCH_INPUTS_DIR set, the inputs are written
+// there (inputs-B<B>.safetensors) so that the timing script calls the module with the same ones.
+void BM_RolloutTorchD32(benchmark::State& state) {
+  static const WorldModel<double> m = load_world_model(CWM_SOURCE_DIR "/results/model/torch-d32.weights.safetensors");
+  const ModelConfig& c = m.config();
+  const Index B = state.range(0), H = 8;
+  PhiloxNoise<double> inputs(2);
+  Mat<double> z0(B, c.latent_dim), actions(B, H * c.action_width()), r(B, c.num_charts);
+  inputs.normal(z0), inputs.normal(actions), inputs.normal(r);
+  for (Index b = 0; b < B; ++b) z0.row(b) *= 0.5 / z0.row(b).norm();
+  const Mat<double> rw0 = softmax_rows(r);
+  if (const char* dir = std::getenv("CWM_BENCH_INPUTS_DIR")) {
+    io::File f;
+    f.tensors["input.z0"] = io::from_matrix(z0, {B, c.latent_dim});
+    f.tensors["input.actions"] = io::from_matrix(actions, {B, H, c.action_width()});
+    f.tensors["input.rw0"] = io::from_matrix(rw0, {B, c.num_charts});
+    io::write_atomic(std::string(dir) + "/inputs-B" + std::to_string(B) + ".safetensors", f);
+  }
+  for (auto _ : state) {
+    PhiloxNoise<double> noise(0);
+    auto o = rollout(m, z0, actions, rw0, noise);
+    benchmark::DoNotOptimize(o.z_trajectory.data());
+  }
+  state.counters["flops"] = rollout_flops(c, H).per_sample_rollout * double(B);
+  state.SetLabel("double torch-d32");
+}
+BENCHMARK(BM_RolloutTorchD32)->Args({1, 32})->Args({256, 32})->ArgNames({"B", "d"})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
