@@ -27,11 +27,15 @@ GOAL_US = 50.0
 def cpp_figures(build, repetitions, inputs_dir):
     """{B: {"wall": (median_us, min_us), "cpu": (median_us, min_us)}} of BM_RolloutTorchD32."""
     env = dict(os.environ, CWM_BENCH_INPUTS_DIR=inputs_dir)
-    out = subprocess.run([os.path.join(build, "tests", "rollout_bench"), "--benchmark_filter=BM_RolloutTorchD32",
-                          "--benchmark_format=json", f"--benchmark_repetitions={repetitions}",
-                          "--benchmark_min_time=0.2"], env=env, check=True, capture_output=True, text=True).stdout
+    # The console shows the benchmark's own table; the JSON file is what is read back.
+    out = os.path.join(inputs_dir, "bench.json")
+    subprocess.run([os.path.join(build, "tests", "rollout_bench"), "--benchmark_filter=BM_RolloutTorchD32",
+                    f"--benchmark_out={out}", "--benchmark_out_format=json", f"--benchmark_repetitions={repetitions}",
+                    "--benchmark_min_time=0.2"], env=env, check=True, capture_output=True, text=True)
     runs = {}
-    for r in json.loads(out)["benchmarks"]:
+    with open(out) as f:
+        report = json.load(f)
+    for r in report["benchmarks"]:
         if r.get("run_type") != "iteration":
             continue
         B = int(r["run_name"].split("B:")[1].split("/")[0])
