@@ -67,6 +67,7 @@ find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 set(CWM_GOLDEN_DIR "${CMAKE_SOURCE_DIR}/../shared/golden" CACHE PATH "golden vectors")
 
 enable_testing()
+include(cmake/cwm_layers.cmake)
 include(cmake/cwm_helpers.cmake)
 
 add_subdirectory(lib)

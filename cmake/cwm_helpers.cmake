@@ -3,7 +3,7 @@
 function(cwm_add_test name)
   cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
   add_executable(${name} ${T_UNPARSED_ARGUMENTS})
-  target_link_libraries(${name} PRIVATE cwm_core ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_link_libraries(${name} PRIVATE cwm_all_layers ${T_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE
     CWM_GOLDEN_DIR="${CWM_GOLDEN_DIR}" CWM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     CWM_BINARY_DIR="${CMAKE_BINARY_DIR}" CWM_VERSION="${PROJECT_VERSION}")
@@ -15,7 +15,7 @@ endfunction()
 function(cwm_add_benchmark name)
   cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
   add_executable(${name} ${T_UNPARSED_ARGUMENTS})
-  target_link_libraries(${name} PRIVATE cwm_core ${T_LIBS} benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE cwm_all_layers ${T_LIBS} benchmark::benchmark)
   target_compile_definitions(${name} PRIVATE
-    CWM_GOLDEN_DIR="${CWM_GOLDEN_DIR}" CWM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    CWM_GOLDEN_DIR="${CWM_GOLDEN_DIR}" CWM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" CWM_BINARY_DIR="${CMAKE_BINARY_DIR}")
 endfunction()

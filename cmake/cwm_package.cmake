@@ -1,23 +1,25 @@
-# The CMake package for C++ users. `cmake --install <build> --prefix P` puts the two libraries,
-# the headers (P/include/cwm), the `cwm` executable and an exported cwmConfig.cmake under P, so
-# that another project can write
+# The CMake package for C++ users. `cmake --install <build> --prefix P` puts the layer libraries,
+# the headers (P/include/cwm), the `cwm` and `cwm-full` executables and an exported cwmConfig.cmake
+# under P, so that another project can write
 #   find_package(cwm 0.1 REQUIRED)
 #   target_link_libraries(app PRIVATE cwm::model cwm::integrators)
-# cwm::model is the core (geometry, networks, the world model, losses, training, I/O);
-# cwm::integrators the schemes, fields and reference solvers. The headers are templates, so a
-# consumer compiles them itself: the package hands it the flags every result here depends on (the
-# ISA level and the pinned Eigen blocking of the top-level CMakeLists.txt, and no errno from the
-# math functions), so its rollouts are the same bytes as the CLI's. tests/package/ builds a
-# consumer against an installed tree.
+# One imported target per layer of cmake/layers.txt, each linking the layers below it:
+# cwm::core (scalar types, geometry, I/O, Philox draws), cwm::integrators (schemes, sub-steps,
+# analytic fields), cwm::reference (SUNDIALS and Odeint reference solvers), cwm::model (networks,
+# the world model, losses, gradients, training, data) and cwm::fits (Ceres Hodge fits,
+# identification). The headers are templates, so a consumer compiles them itself: the package
+# hands it the flags every result here depends on (the ISA level and the pinned Eigen blocking of
+# the top-level CMakeLists.txt, and no errno from the math functions), so its rollouts are the
+# same bytes as the CLI's. tests/package/ builds a consumer against an installed tree.
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 set(CWM_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/cwm)
 set(CWM_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/cwm)
 
-add_library(cwm::model ALIAS cwm_core)
-add_library(cwm::integrators ALIAS cwm_integrators)
-set_target_properties(cwm_core PROPERTIES EXPORT_NAME model)
-set_target_properties(cwm_integrators PROPERTIES EXPORT_NAME integrators)
+foreach(layer core integrators reference model fits)
+  add_library(cwm::${layer} ALIAS cwm_${layer})
+  set_target_properties(cwm_${layer} PROPERTIES EXPORT_NAME ${layer})
+endforeach()
 target_include_directories(cwm_core INTERFACE $<INSTALL_INTERFACE:${CWM_INSTALL_INCLUDEDIR}>)
 target_compile_definitions(cwm_core INTERFACE
   "$<INSTALL_INTERFACE:EIGEN_NO_CPUID;EIGEN_DEFAULT_L1_CACHE_SIZE=32768;EIGEN_DEFAULT_L2_CACHE_SIZE=524288;EIGEN_DEFAULT_L3_CACHE_SIZE=33554432>")
@@ -27,9 +29,9 @@ if(CWM_X86_64_V3 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 endif()
 target_compile_features(cwm_core INTERFACE cxx_std_20)
 
-install(TARGETS cwm_core cwm_integrators EXPORT cwmTargets
+install(TARGETS cwm_core cwm_integrators cwm_reference cwm_model cwm_fits EXPORT cwmTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(TARGETS cwm RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS cwm cwm-full RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/lib/ DESTINATION ${CWM_INSTALL_INCLUDEDIR}
         FILES_MATCHING PATTERN "*.hpp" PATTERN "cli" EXCLUDE PATTERN "python" EXCLUDE)
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/integrators DESTINATION ${CWM_INSTALL_INCLUDEDIR}

@@ -1,10 +1,19 @@
-# cwm_integrators: schemes, sub-steps, force fields, reference solvers (SUNDIALS, Boost.Odeint).
-file(GLOB_RECURSE CWM_INTEGRATOR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(cwm_integrators STATIC ${CWM_INTEGRATOR_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/empty.cpp)
-target_include_directories(cwm_integrators PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/..>)
-target_link_libraries(cwm_integrators PUBLIC cwm_core SUNDIALS::cvode_shared SUNDIALS::arkode_shared
-                                             SUNDIALS::nvecserial_shared)
-# cwm_core's trainer and tapes name the sub-step variants (substeps/variant_names.cpp, here): the
-# two static libraries depend on each other, and CMake repeats such a cycle on every link line.
-# INTERFACE: only what links cwm_core needs this library; cwm_core itself compiles as before.
-target_link_libraries(cwm_core INTERFACE cwm_integrators)
+# The layers in integrators/ (cmake/layers.txt):
+#   cwm_integrators  sub-steps, schemes and the stepper, analytic force fields (header templates
+#                    plus the scheme grammar, presets, variant tables and field specs); links core.
+#   cwm_reference    continuous models and the reference solvers (SUNDIALS CVODE/ARKODE,
+#                    Boost.Odeint); its own library so that only what solves links SUNDIALS.
+#   cwm_fits         Hodge fits and identification (Ceres), above the model layer: they fit the
+#                    world model's force.
+cwm_layer_sources(integrators CWM_INTEGRATOR_SOURCES)
+add_library(cwm_integrators STATIC ${CWM_INTEGRATOR_SOURCES})
+target_link_libraries(cwm_integrators PUBLIC cwm_core)
+
+cwm_layer_sources(reference CWM_REFERENCE_SOURCES)
+add_library(cwm_reference STATIC ${CWM_REFERENCE_SOURCES})
+target_link_libraries(cwm_reference PUBLIC cwm_integrators SUNDIALS::cvode_shared SUNDIALS::arkode_shared
+                                           SUNDIALS::nvecserial_shared)
+
+cwm_layer_sources(fits CWM_FITS_SOURCES)
+add_library(cwm_fits STATIC ${CWM_FITS_SOURCES})
+target_link_libraries(cwm_fits PUBLIC cwm_model Ceres::ceres)

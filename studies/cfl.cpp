@@ -20,7 +20,7 @@
 // together with the largest Euclidean and hyperbolic displacement of one step relative to l
 // (V_alg = l / h is meant to bound the displacement per step by l).
 //
-// The library's Stepper runs the step; an observer of its sub-steps (integrators/step_observer.hpp)
+// The library's Stepper runs the step; an observer of its sub-steps (integrators/schemes/step_observer.hpp)
 // recomputes the position each drift reaches before the projection, and classifies it.
 #include <algorithm>
 #include <cctype>
@@ -40,8 +40,8 @@
 #include "common/provenance.hpp"
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
-#include "integrators/integrate.hpp"
-#include "integrators/noise.hpp"
+#include "integrators/schemes/integrate.hpp"
+#include "random/noise.hpp"
 #include "integrators/substeps/squash.hpp"
 #include "model/model_io.hpp"
 #include "model/rollout.hpp"

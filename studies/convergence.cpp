@@ -51,11 +51,11 @@
 #include "common/summary.hpp"
 #include "integrators/fields/field_spec.hpp"
 #include "integrators/fits/model_targets.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "integrators/reference/continuous_model.hpp"
 #include "integrators/reference/solvers.hpp"
 #include "integrators/schemes/presets.hpp"
-#include "integrators/integrate.hpp"
+#include "integrators/schemes/integrate.hpp"
 #include "integrators/substeps/variant_names.hpp"
 #include "model/model_io.hpp"
 

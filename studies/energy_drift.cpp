@@ -48,9 +48,9 @@
 #include "integrators/fields/field_spec.hpp"
 #include "integrators/fits/conservativity_defect.hpp"
 #include "integrators/fits/model_targets.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "integrators/schemes/presets.hpp"
-#include "integrators/integrate.hpp"
+#include "integrators/schemes/integrate.hpp"
 #include "integrators/substeps/variant_names.hpp"
 #include "model/model_io.hpp"
 

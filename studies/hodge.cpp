@@ -45,7 +45,7 @@
 #include "integrators/fits/ball_sampling.hpp"
 #include "integrators/fits/conservativity_defect.hpp"
 #include "integrators/fits/hodge_target.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "model/model_io.hpp"
 #include "model/rollout.hpp"
 #include "model/sample_inputs.hpp"

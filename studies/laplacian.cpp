@@ -24,7 +24,7 @@
 #include "common/progress.hpp"
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "losses/laplacian.hpp"
 
 namespace {

@@ -41,7 +41,7 @@
 #include "common/torch_training_log.hpp"
 #include "common/training_data.hpp"
 #include "common/training_runs.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "integrators/substeps/variant_names.hpp"
 #include "losses/phase2.hpp"
 #include "model/model_io.hpp"

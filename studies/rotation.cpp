@@ -15,7 +15,7 @@
 // smaller couplings, the same starts and draws for every model; rows carry a `model` column, and
 // the default model keeps the summary keys and figure it had alone (common/model_outputs.hpp). Every R
 // sub-step records |T| and the relative change of |p| across it: an observer of cwm::rollout()'s
-// R sub-steps (integrators/step_observer.hpp), so what is measured is the model's own step.
+// R sub-steps (integrators/schemes/step_observer.hpp), so what is measured is the model's own step.
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -32,7 +32,7 @@
 #include "common/provenance.hpp"
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "integrators/substeps/variant_names.hpp"
 #include "model/model_io.hpp"
 #include "model/rollout.hpp"

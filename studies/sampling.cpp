@@ -41,9 +41,9 @@
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
 #include "integrators/fields/analytic.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "integrators/schemes/presets.hpp"
-#include "integrators/integrate.hpp"
+#include "integrators/schemes/integrate.hpp"
 #include "integrators/substeps/variant_names.hpp"
 
 namespace {
@@ -118,7 +118,7 @@ struct LinearStep {
 };
 
 // The composed map of one step of `scheme` on (x, p) for Phi = 1/2 omega^2 x^2, flat metric: each
-// letter's harmonic map from the letter table (integrators/letter_forwards.hpp).
+// letter's harmonic map from the letter table (integrators/schemes/letter_forwards.hpp).
 LinearStep linear_step(const Scheme& scheme, double h, double omega, double gamma, double kT) {
   LinearStep s;
   const HarmonicOscillator osc{omega, gamma, kT};

@@ -12,13 +12,14 @@ foreach(src ${CWM_TESTS})
     cwm_add_test(${name} ${src} LIBS cwm_integrators)
   endif()
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  add_dependencies(${name} cwm)  # tests may run the CLI
+  add_dependencies(${name} cwm cwm-full)  # tests may run the CLI
 endforeach()
 
 file(GLOB CWM_BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)
 foreach(src ${CWM_BENCHES})
   get_filename_component(name ${src} NAME_WE)
   cwm_add_benchmark(${name} ${src} LIBS cwm_integrators)
+  add_dependencies(${name} cwm cwm-full)  # process_bench spawns the CLI
 endforeach()
 
 # The CMake package: install this build, then configure, build and run a consumer project
@@ -27,3 +28,10 @@ add_test(NAME cmake_package
          COMMAND ${CMAKE_COMMAND} -DBIN=${CMAKE_BINARY_DIR} -DSRC=${CMAKE_SOURCE_DIR} -DGOLDEN=${CWM_GOLDEN_DIR}
                  -DGENERATOR=${CMAKE_GENERATOR} -P ${CMAKE_CURRENT_SOURCE_DIR}/package/run_consumer.cmake)
 set_tests_properties(cmake_package PROPERTIES TIMEOUT 600)
+
+# The layering test: every include between source folders runs down the layers of
+# cmake/layers.txt and no folders include each other in a cycle (scripts/check_layers.py); and
+# the checker's own test, that it rejects an upward include, an unplaced folder and a cycle.
+find_package(Python 3.9 REQUIRED COMPONENTS Interpreter)
+add_test(NAME layers COMMAND ${Python_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/check_layers.py --root ${CMAKE_SOURCE_DIR})
+add_test(NAME layers_checker COMMAND ${Python_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/check_layers.py --self-test)

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "integrators/noise.hpp"
+#include "random/philox.hpp"
 
 namespace cwm::fits {
 
@@ -18,7 +18,7 @@ Mat<double> sample_ball(Index n, int dim, double radius, std::uint64_t seed, std
       z(b, d) = philox_normal(seed, 2 * stream, std::uint64_t(b), std::uint64_t(d));
       norm2 += z(b, d) * z(b, d);
     }
-    const double u = 0.5 * std::erfc(-philox_normal(seed, 2 * stream + 1, std::uint64_t(b), 0) / std::sqrt(2.0));
+    const double u = philox_normal_uniform(seed, 2 * stream + 1, std::uint64_t(b), 0);
     // |g| = 0 has probability zero but would divide by zero; such a row becomes the origin.
     const double scale = norm2 > 0 ? radius * std::pow(u, 1.0 / dim) / std::sqrt(norm2) : 0.0;
     z.row(b) *= scale;

@@ -2,7 +2,7 @@
 //
 // Sampling law: z = rho U^(1/D) g / |g| with g ~ N(0, I_D) and U ~ Uniform(0, 1) independent,
 // which is the uniform distribution on the ball (|z| has density D r^(D-1) / rho^D, the direction
-// is uniform on the sphere). Draws come from Philox (integrators/noise.hpp):
+// is uniform on the sphere). Draws come from Philox (random/noise.hpp):
 //   g_d = philox_normal(seed, 2 stream, b, d),   U = Phi(philox_normal(seed, 2 stream + 1, b, 0)),
 // Phi the standard normal CDF. Row b is a pure function of (seed, stream, b), so the first n rows
 // do not depend on how many are drawn; distinct streams give independent point sets (the fit

@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/fields/world_model_spec.hpp"
+#include "grad/world_model_spec.hpp"
 #include "integrators/fits/test_fields.hpp"
 #include "model/model_io.hpp"
 

@@ -21,9 +21,9 @@
 
 #include "integrators/fields/analytic.hpp"
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "integrators/schemes/presets.hpp"
-#include "integrators/stepper.hpp"
+#include "integrators/schemes/stepper.hpp"
 
 namespace cwm::fits {
 

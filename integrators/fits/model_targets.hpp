@@ -7,7 +7,7 @@
 //                  action tokens' positions and the position embeddings
 #pragma once
 #include "integrators/fields/analytic.hpp"
-#include "integrators/fields/world_model_field.hpp"
+#include "model/world_model_field.hpp"
 #include "integrators/fits/hodge_fit.hpp"
 #include "model/world_model.hpp"
 

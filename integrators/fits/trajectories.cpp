@@ -5,8 +5,8 @@
 
 #include "integrators/fits/ball_sampling.hpp"
 #include "integrators/fits/identification_model.hpp"
-#include "integrators/integrate.hpp"
-#include "integrators/noise.hpp"
+#include "integrators/schemes/integrate.hpp"
+#include "random/noise.hpp"
 
 namespace cwm::fits {
 namespace {

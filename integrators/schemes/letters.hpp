@@ -1,5 +1,5 @@
 // The sub-step letters: one row per letter, read by the grammar (scheme.cpp), the letter totals,
-// `cwm schemes`, and (through the forward column in integrators/letter_forwards.hpp, which is
+// `cwm schemes`, and (through the forward column in integrators/schemes/letter_forwards.hpp, which is
 // checked against this table at compile time) the stepper and the sampling study's linear step.
 //
 // Adding a letter: a row here; its forward and harmonic linearisation in letter_forwards.hpp (the

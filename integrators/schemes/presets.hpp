@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "integrators/schemes/scheme.hpp"
-#include "integrators/stepper.hpp"
+#include "integrators/schemes/stepper.hpp"
 #include "integrators/substeps/drift.hpp"
 #include "integrators/substeps/kick.hpp"
 #include "integrators/substeps/metric.hpp"

@@ -9,7 +9,7 @@
 #pragma once
 #include <cmath>
 
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "integrators/substeps/metric.hpp"
 
 namespace cwm {

@@ -5,7 +5,7 @@
 #include "cli/commands.hpp"
 #include "cli/load_model.hpp"
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/fields/world_model_spec.hpp"
+#include "grad/world_model_spec.hpp"
 #include "integrators/reference/solvers.hpp"
 #include "io/safetensors.hpp"
 

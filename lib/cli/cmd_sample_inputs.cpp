@@ -7,7 +7,7 @@
 #include <optional>
 
 #include "cli/commands.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "model/model_io.hpp"
 #include "model/sample_inputs.hpp"
 

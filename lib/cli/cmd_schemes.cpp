@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "integrators/schemes/presets.hpp"
 #include "integrators/substeps/variant_names.hpp"
 

@@ -1,10 +1,13 @@
 // cwm: the command-line oracle. Each subcommand lives in its own file (cli/cmd_*.cpp) and
 // registers itself here; every failure is one line on stderr and exit code 1 (2 for usage).
+// Built twice: `cwm-full` with every subcommand, `cwm` without those needing Ceres or SUNDIALS,
+// which hands any other command line to `cwm-full` (cli/dispatch.hpp).
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <iostream>
 
 #include "cli/commands.hpp"
+#include "cli/dispatch.hpp"
 #include "core/allocator.hpp"
 #include "core/types.hpp"
 #include "model/config.hpp"
@@ -22,6 +25,9 @@ int main(int argc, char** argv) {
   auto& commands = cwm::cli::registry();
   std::sort(commands.begin(), commands.end(), [](const auto& a, const auto& b) { return a.order < b.order; });
   for (auto& c : commands) c.attach(app);
+#ifdef CWM_FULL_EXECUTABLE
+  if (!cwm::cli::runs_here(app, argc, argv)) return cwm::cli::exec_full(CWM_FULL_EXECUTABLE, argv);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

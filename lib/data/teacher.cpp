@@ -3,17 +3,17 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "data/philox_draws.hpp"
+#include "random/philox.hpp"
 #include "geometry/poincare.hpp"
 #include "integrators/fields/analytic.hpp"
-#include "integrators/integrate.hpp"
-#include "integrators/noise.hpp"
+#include "integrators/schemes/integrate.hpp"
+#include "random/noise.hpp"
 #include "model/rollout.hpp"
 
 namespace cwm::data {
 
 namespace {
-// Draw streams (data/philox_draws.hpp).
+// Draw streams (random/philox.hpp).
 enum Stream : std::uint32_t {
   kCenters = 1,
   kControl,

@@ -17,7 +17,7 @@
 //     z = exp_{c_j}(start_spread xi) with j uniform among the other centers, p = lambda^2 R z.
 // Labels: K_t = the nearest center in hyperbolic distance; router weights rw_t = softmax_k(-d(z_t,
 // c_k) / router_temperature). Chart centers: center_radius times random unit directions, or
-// given. All draws are Philox (data/philox_draws.hpp) keyed by the seed; the thermostat noise is
+// given. All draws are Philox (random/philox.hpp) keyed by the seed; the thermostat noise is
 // PhiloxNoise keyed by seed ^ kTeacherNoiseKey (or noise_seed), over the whole batch at once.
 #pragma once
 #include <cstdint>
@@ -27,7 +27,7 @@
 #include "data/latent_dataset.hpp"
 #include "integrators/fields/analytic.hpp"
 #include "integrators/fields/field.hpp"
-#include "integrators/stepper.hpp"
+#include "integrators/schemes/stepper.hpp"
 #include "model/config.hpp"
 
 namespace cwm::data {

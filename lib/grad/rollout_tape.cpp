@@ -1,8 +1,8 @@
 #include "grad/rollout_tape.hpp"
 
 #include "geometry/poincare_backward.hpp"
-#include "losses/curl_size.hpp"
-#include "losses/terms.hpp"
+#include "loss_terms/curl_size.hpp"
+#include "loss_terms/terms.hpp"
 
 namespace cwm::grad {
 

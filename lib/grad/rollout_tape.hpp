@@ -34,7 +34,7 @@ RolloutTape rollout_forward(const WorldModel<double>& m, const ModelPlans& P, co
 RolloutTape rollout_forward(const WorldModel<double>& m, const ModelPlans& P, const M& z0, const M& actions, const M& rw0,
                             NoiseSource<double>& noise);
 
-// sum over horizon steps, R sub-steps and samples of ||T||_F^2 (losses/curl_size.hpp); 0 with the
+// sum over horizon steps, R sub-steps and samples of ||T||_F^2 (loss_terms/curl_size.hpp); 0 with the
 // rotation off.
 double curl_size_sum(const RolloutTape& tape, const StepConstants& k);
 

@@ -1,7 +1,7 @@
 #include "grad/segment_tape.hpp"
 
 #include "geometry/poincare_backward.hpp"
-#include "losses/curl_size.hpp"
+#include "loss_terms/curl_size.hpp"
 #include "integrators/substeps/drift.hpp"
 #include "integrators/substeps/kick.hpp"
 #include "integrators/substeps/risk_metric.hpp"

@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "grad/model_tape.hpp"
-#include "integrators/noise.hpp"
-#include "integrators/stepper.hpp"
+#include "random/noise.hpp"
+#include "integrators/schemes/stepper.hpp"
 #include "model/hodge_observer.hpp"
 
 namespace cwm::grad {
@@ -73,7 +73,7 @@ Segment segment_forward(const ModelPlans& P, const StepConstants& k, const M& z0
 // Cotangents of the segment's states and diagnostics. dz, dp, dphi have n + 1 entries (state s);
 // dharmonic has n entries (empty matrices: no cotangent). Unused entries may be empty.
 // dcurl_size is the cotangent of every R sub-step's sum over rows of ||T||_F^2 (the curl-size
-// penalty, losses/curl_size.hpp); 0: none.
+// penalty, loss_terms/curl_size.hpp); 0: none.
 struct SegmentSeeds {
   std::vector<M> dz, dp, dphi, dharmonic;
   double dcurl_size = 0;

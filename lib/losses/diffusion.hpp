@@ -24,7 +24,7 @@
 #include "grad/gradients.hpp"
 #include "losses/loss_config.hpp"
 #include "losses/loss_result.hpp"
-#include "losses/terms.hpp"
+#include "loss_terms/terms.hpp"
 #include "model/rollout.hpp"
 #include "model/world_model.hpp"
 

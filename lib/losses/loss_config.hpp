@@ -23,7 +23,7 @@ struct LossConfig {
   double w_momentum_target = 0.1;
   double w_hodge_perp = 0.01;
   int wm_diffusion_substeps = 4;  // N' >= 1
-  // Not the reference's: the curl-size penalty of the rollout mode (losses/curl_size.hpp), off
+  // Not the reference's: the curl-size penalty of the rollout mode (loss_terms/curl_size.hpp), off
   // by default. to_json writes it only when it is non-zero, so the reference's key set (the
   // golden files', the shipped weights' __metadata__) is unchanged when it is off.
   double w_curl_size = 0.0;

@@ -7,7 +7,7 @@
 //
 // curl_size (not the reference's; only when w_curl_size > 0, then also reported as a term) is
 // the mean over samples, horizon steps and R sub-steps of ||T||_F^2 for the Boris generator
-// T = (h/2) beta lambda^-2(z) F(z) each R sub-step rotates with (losses/curl_size.hpp): a penalty
+// T = (h/2) beta lambda^-2(z) F(z) each R sub-step rotates with (loss_terms/curl_size.hpp): a penalty
 // on the size of the learned curl. With w_curl_size = 0 nothing of it is computed and the loss,
 // every term and the gradient are the reference's bit for bit.
 //
@@ -26,12 +26,12 @@
 #include <vector>
 
 #include "grad/gradients.hpp"
-#include "integrators/noise.hpp"
-#include "losses/curl_size.hpp"
+#include "random/noise.hpp"
+#include "loss_terms/curl_size.hpp"
 #include "losses/loss_config.hpp"
 #include "losses/loss_result.hpp"
 #include "losses/screened_poisson.hpp"
-#include "losses/terms.hpp"
+#include "loss_terms/terms.hpp"
 #include "model/rollout.hpp"
 #include "model/world_model.hpp"
 

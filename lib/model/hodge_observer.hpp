@@ -6,7 +6,7 @@
 #include <algorithm>
 
 #include "geometry/poincare.hpp"
-#include "integrators/step_observer.hpp"
+#include "integrators/schemes/step_observer.hpp"
 
 namespace cwm {
 

@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "integrators/noise.hpp"
+#include "random/philox.hpp"
 
 namespace cwm {
 
@@ -134,14 +134,6 @@ io::File state_dict(WorldModelParams<double>& w, const ModelConfig& c, bool f32)
   return f;
 }
 
-namespace {
-// Uniform in [0, 1) from the same Philox stream family as the noise (distinct "call" space).
-double philox_uniform(uint64_t seed, uint64_t tensor, uint64_t i) {
-  // A normal draw's CDF is uniform; Phi(x) = erfc(-x / sqrt 2) / 2.
-  return 0.5 * std::erfc(-philox_normal(seed, (1ull << 40) + tensor, i, 1) / std::sqrt(2.0));
-}
-}  // namespace
-
 WorldModelParams<double> init_params(const ModelConfig& c, uint64_t seed) {
   WorldModelParams<double> w;
   const int D = c.latent_dim, d = c.d_model;
@@ -176,7 +168,7 @@ WorldModelParams<double> init_params(const ModelConfig& c, uint64_t seed) {
           }
     } else {  // linear and spectral weights: uniform in +-1/sqrt(fan_in)
       const double bound = 1.0 / std::sqrt(double(shape.back()));
-      for (Index i = 0; i < m.size(); ++i) m.data()[i] = bound * (2.0 * philox_uniform(seed, id, uint64_t(i)) - 1.0);
+      for (Index i = 0; i < m.size(); ++i) m.data()[i] = bound * (2.0 * philox_normal_uniform(seed, (1ull << 40) + id, uint64_t(i), 1) - 1.0);
     }
   });
   return w;

@@ -3,8 +3,8 @@
 #pragma once
 #include <vector>
 
-#include "integrators/fields/world_model_field.hpp"
-#include "integrators/integrate.hpp"
+#include "model/world_model_field.hpp"
+#include "integrators/schemes/integrate.hpp"
 #include "model/hodge_observer.hpp"
 #include "model/world_model.hpp"
 
@@ -74,7 +74,7 @@ struct RolloutOutput {
 
 // forward(z0 [B, D], actions [B, H*A], rw0 [B, K]) with every thermostat draw from `noise`
 // (A = action_width(): C in V2).
-// `observer` sees every sub-step of the H * N steps (integrators/step_observer.hpp).
+// `observer` sees every sub-step of the H * N steps (integrators/schemes/step_observer.hpp).
 // rollout_from is the same from a given momentum p0 instead of momentum_init(z0): the step-wise
 // comparison of another implementation (check/check_rollout.hpp) restarts each horizon step from
 // that implementation's (z, p, rw).

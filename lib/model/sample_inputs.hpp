@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "model/config.hpp"
 #include "model/world_model.hpp"
 

@@ -1,6 +1,6 @@
 // GeometricWorldModel (REFERENCE.md 3-4, and REFERENCE-v2.md 3-4 for the second reference
 // version): the sub-modules over their attention plans, the Boltzmann jump logits, the
-// conditional jump. The integration itself is the integrator library's (integrators/stepper.hpp);
+// conditional jump. The integration itself is the integrator library's (integrators/schemes/stepper.hpp);
 // see model/rollout.hpp.
 //
 // The two versions differ here in two places only: the control (V1: the attention field

@@ -17,7 +17,7 @@
 #include <pybind11/stl.h>
 
 #include "check/check_rollout.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "integrators/schemes/presets.hpp"
 #include "io/safetensors.hpp"
 #include "losses/loss_config.hpp"

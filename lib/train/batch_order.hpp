@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "core/types.hpp"
-#include "data/philox_draws.hpp"
+#include "random/philox.hpp"
 
 namespace cwm::train {
 

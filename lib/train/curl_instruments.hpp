@@ -21,8 +21,8 @@
 #include <vector>
 
 #include "core/scalar.hpp"
-#include "integrators/noise.hpp"
-#include "integrators/stepper.hpp"
+#include "random/noise.hpp"
+#include "integrators/schemes/stepper.hpp"
 #include "losses/phase2.hpp"
 #include "model/world_model.hpp"
 #include "train/instruments.hpp"

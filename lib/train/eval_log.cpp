@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "train/curl_instruments.hpp"
 #include "train/trainer.hpp"
 

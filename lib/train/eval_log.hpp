@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "integrators/stepper.hpp"
+#include "integrators/schemes/stepper.hpp"
 #include "losses/loss_config.hpp"
 #include "losses/phase2.hpp"
 #include "model/world_model.hpp"

@@ -1,6 +1,6 @@
 #include "train/instruments.hpp"
 
-#include "losses/terms.hpp"
+#include "loss_terms/terms.hpp"
 
 namespace cwm::train {
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "losses/phase2.hpp"
 #include "model/rollout.hpp"
 #include "model/world_model.hpp"

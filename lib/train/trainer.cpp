@@ -12,7 +12,7 @@
 #include "grad/gradients.hpp"
 #include "grad/segment_tape.hpp"
 #include "integrators/substeps/variant_names.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "losses/diffusion.hpp"
 #include "losses/phase2.hpp"
 #include "model/world_model.hpp"

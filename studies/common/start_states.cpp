@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 
 namespace cwm::study {
 

@@ -12,7 +12,7 @@
 
 #include "data/latent_dataset.hpp"
 #include "integrators/fields/field.hpp"
-#include "integrators/stepper.hpp"
+#include "integrators/schemes/stepper.hpp"
 #include "model/config.hpp"
 
 namespace cwm::study {

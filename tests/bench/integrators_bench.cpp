@@ -15,7 +15,7 @@
 #include <string>
 
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/fields/world_model_field.hpp"
+#include "model/world_model_field.hpp"
 #include "integrators/schemes/presets.hpp"
 #include "integrators/substeps/variant_names.hpp"
 #include "model/model_io.hpp"

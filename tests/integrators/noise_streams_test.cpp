@@ -1,4 +1,4 @@
-// The counter-based normal streams (integrators/noise.hpp): each is standard normal, and a row's
+// The counter-based normal streams (random/noise.hpp): each is standard normal, and a row's
 // draws depend on (seed, call, row) only, never on the batch size or on what was drawn before.
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <vector>
 
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 
 namespace cwm {
 namespace {

@@ -7,7 +7,7 @@
 #include "integrators/fields/analytic.hpp"
 #include "integrators/fields/field_spec.hpp"
 #include "integrators/schemes/presets.hpp"
-#include "integrators/stepper.hpp"
+#include "integrators/schemes/stepper.hpp"
 #include "integrators/substeps/variant_names.hpp"
 
 namespace cwm {

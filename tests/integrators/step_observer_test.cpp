@@ -1,5 +1,5 @@
-// Observers inside the step (integrators/step_observer.hpp) and the step loop
-// (integrators/integrate.hpp): an observer sees every sub-step in order with its letter, weight
+// Observers inside the step (integrators/schemes/step_observer.hpp) and the step loop
+// (integrators/schemes/integrate.hpp): an observer sees every sub-step in order with its letter, weight
 // and tau, measuring changes nothing (not a bit, not an evaluation), and integrate() is n steps.
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/integrate.hpp"
+#include "integrators/schemes/integrate.hpp"
 #include "integrators/schemes/presets.hpp"
 
 namespace cwm {

@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/fields/world_model_field.hpp"
-#include "integrators/fields/world_model_spec.hpp"
+#include "model/world_model_field.hpp"
+#include "grad/world_model_spec.hpp"
 #include "integrators/reference/solvers.hpp"
 #include "model/model_io.hpp"
 

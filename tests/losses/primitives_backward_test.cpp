@@ -9,7 +9,7 @@
 #include "integrators/substeps/rotation.hpp"
 #include "integrators/substeps/thermostat.hpp"
 #include "losses/laplacian.hpp"
-#include "losses/terms.hpp"
+#include "loss_terms/terms.hpp"
 #include "grad_check.hpp"
 
 namespace cwm::test {

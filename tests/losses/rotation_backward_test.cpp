@@ -12,7 +12,7 @@
 #include "integrators/substeps/rotation.hpp"
 #include "integrators/substeps/rotation_backward.hpp"
 #include "integrators/substeps/variant_names.hpp"
-#include "losses/curl_size.hpp"
+#include "loss_terms/curl_size.hpp"
 
 namespace cwm::test {
 namespace {

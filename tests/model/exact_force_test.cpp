@@ -6,7 +6,7 @@
 
 #include "grad/exact_force.hpp"
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/fields/world_model_spec.hpp"
+#include "grad/world_model_spec.hpp"
 #include "integrators/fits/conservativity_defect.hpp"
 #include "support/golden.hpp"
 

@@ -8,7 +8,7 @@
 
 #include "integrators/fields/analytic.hpp"
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/stepper.hpp"
+#include "integrators/schemes/stepper.hpp"
 #include "model/model_io.hpp"
 #include "model/rollout.hpp"
 #include "support/training_fixture.hpp"

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "model/model_io.hpp"
 #include "model/rollout.hpp"
 #include "model/rollout_io.hpp"

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "core/types.hpp"
+#include "random/philox.hpp"
 
 namespace cwm {
 
@@ -33,21 +34,6 @@ class NoiseSource {
   // Fills xi [B, D] with independent standard normal draws; consecutive calls give new draws.
   virtual void normal(Mat<T>& xi) = 0;
 };
-
-// Standard normal (b, d) of draw `call` for `seed`, by Box-Muller on two Philox4x32-10 words.
-inline double philox_normal(std::uint64_t seed, std::uint64_t call, std::uint64_t b, std::uint64_t d) {
-  using G = r123::Philox4x32;
-  G gen;
-  G::ctr_type c = {{static_cast<std::uint32_t>(call), static_cast<std::uint32_t>(call >> 32),
-                    static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(d)}};
-  G::key_type k = {{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32)}};
-  const G::ctr_type r = gen(c, k);
-  // Two 32-bit words each make one uniform in (0, 1]; 2^-32 resolution is ample for a thermostat
-  // and keeps log() finite.
-  const double u1 = (static_cast<double>(r[0]) + 1.0) * 0x1p-32;
-  const double u2 = (static_cast<double>(r[1]) + 0.5) * 0x1p-32;
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
-}
 
 template <class T>
 class PhiloxNoise final : public NoiseSource<T> {

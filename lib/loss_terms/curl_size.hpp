@@ -11,7 +11,7 @@
 // taped loss seeds into every R sub-step (grad::SegmentSeeds::dcurl_size).
 #pragma once
 #include "geometry/poincare_backward.hpp"
-#include "integrators/step_observer.hpp"
+#include "integrators/schemes/step_observer.hpp"
 #include "integrators/substeps/metric.hpp"
 
 namespace cwm::loss {

@@ -22,10 +22,10 @@
 #include <vector>
 
 #include "integrators/fields/field.hpp"
-#include "integrators/letter_forwards.hpp"
-#include "integrators/noise.hpp"
+#include "integrators/schemes/letter_forwards.hpp"
+#include "random/noise.hpp"
 #include "integrators/schemes/scheme.hpp"
-#include "integrators/step_observer.hpp"
+#include "integrators/schemes/step_observer.hpp"
 
 namespace cwm {
 

@@ -1,11 +1,11 @@
 // The `world-model` field factory (world_model_spec.hpp).
-#include "integrators/fields/world_model_spec.hpp"
+#include "grad/world_model_spec.hpp"
 
 #include <memory>
 
 #include "grad/exact_force.hpp"
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/fields/world_model_field.hpp"
+#include "model/world_model_field.hpp"
 #include "model/model_io.hpp"
 
 namespace cwm::fields {

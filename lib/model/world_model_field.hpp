@@ -1,7 +1,7 @@
 // The world model's learned heads as a force field at fixed chart weights rw [B, K] and action
 // a [B, A]: force = potential-net force head, control = control field, phi = Phi_eff,
 // curl = the value-curl field. Setting a new context invalidates nothing by itself: the caller's
-// Stepper must be invalidated (see integrators/stepper.hpp).
+// Stepper must be invalidated (see integrators/schemes/stepper.hpp).
 #pragma once
 #include "integrators/fields/field.hpp"
 #include "model/world_model.hpp"

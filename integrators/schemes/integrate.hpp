@@ -10,7 +10,7 @@
 // kicks' evaluations: cheaper for schemes that end with a drift); Phi::Evaluate runs step(). The
 // two give the same z and p. An observer may throw to stop the loop (a diverged state, say).
 #pragma once
-#include "integrators/stepper.hpp"
+#include "integrators/schemes/stepper.hpp"
 
 namespace cwm {
 
