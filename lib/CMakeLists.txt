@@ -41,6 +41,11 @@ target_link_libraries(cwm-full PRIVATE cwm_all_layers CLI11::CLI11)
 add_executable(cwm ${CWM_CLI_LIGHT_SOURCES})
 target_link_libraries(cwm PRIVATE cwm_model CLI11::CLI11)
 target_link_options(cwm PRIVATE LINKER:--as-needed)
+# Static (Debian ships libc.a, libm.a and libstdc++.a): the dynamic loader then maps and relocates
+# nothing at exec. Not with the sanitizers, whose runtimes are shared libraries.
+if(NOT CWM_SANITIZE)
+  target_link_options(cwm PRIVATE -static)
+endif()
 target_compile_definitions(cwm PRIVATE CWM_FULL_EXECUTABLE="cwm-full")
 add_dependencies(cwm cwm-full)  # building `cwm` builds what it execs
 foreach(exe cwm cwm-full)
