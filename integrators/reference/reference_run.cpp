@@ -5,9 +5,9 @@
 #include <cmath>
 
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/fields/world_model_spec.hpp"
+#include "grad/world_model_spec.hpp"
 #include "integrators/reference/solvers.hpp"
-#include "integrators/simulate.hpp"
+#include "runs/simulate.hpp"
 
 namespace cwm::reference {
 

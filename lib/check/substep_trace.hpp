@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "check/check_rollout.hpp"
-#include "integrators/step_observer.hpp"
+#include "integrators/schemes/step_observer.hpp"
 
 namespace cwm::check {
 

@@ -5,7 +5,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/load_model.hpp"
-#include "integrators/simulate.hpp"
+#include "runs/simulate.hpp"
 #include "integrators/substeps/variant_names.hpp"
 #include "io/safetensors.hpp"
 

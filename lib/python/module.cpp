@@ -22,7 +22,7 @@
 #include "check/check_rollout.hpp"
 #include "check/substep_trace.hpp"
 #include "core/allocator.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "integrators/schemes/presets.hpp"
 #include "io/safetensors.hpp"
 #include "losses/loss_config.hpp"

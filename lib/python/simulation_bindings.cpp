@@ -8,7 +8,7 @@
 #include <pybind11/stl.h>
 
 #include "integrators/reference/reference_run.hpp"
-#include "integrators/simulate.hpp"
+#include "runs/simulate.hpp"
 #include "python/numpy_tensors.hpp"
 
 namespace py = pybind11;

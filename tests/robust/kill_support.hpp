@@ -16,7 +16,7 @@
 #include <string>
 #include <thread>
 
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 
 namespace cwm::test {
 

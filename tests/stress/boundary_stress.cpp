@@ -25,7 +25,7 @@
 #include <vector>
 
 #include "core/types.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "integrators/schemes/presets.hpp"
 #include "integrators/substeps/variant_names.hpp"
 #include "io/text_file.hpp"

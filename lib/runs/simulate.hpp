@@ -15,9 +15,9 @@
 
 #include "core/types.hpp"
 #include "integrators/fields/field.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "integrators/schemes/presets.hpp"
-#include "integrators/stepper.hpp"
+#include "integrators/schemes/stepper.hpp"
 #include "io/safetensors.hpp"
 
 namespace cwm {

@@ -1,13 +1,13 @@
 // prepare_simulation / run_simulation (simulate.hpp): the logic of `cwm simulate`, moved here
 // from lib/cli/cmd_simulate.cpp so that the Python module runs the very same code.
-#include "integrators/simulate.hpp"
+#include "runs/simulate.hpp"
 
 #include <cmath>
 #include <stdexcept>
 
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/fields/world_model_spec.hpp"
-#include "integrators/integrate.hpp"
+#include "grad/world_model_spec.hpp"
+#include "integrators/schemes/integrate.hpp"
 #include "integrators/substeps/variant_names.hpp"
 
 namespace cwm {
