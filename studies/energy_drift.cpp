@@ -27,6 +27,15 @@
 // grad Phi_eff from forward-mode ceres::Jet (fits/conservativity_defect.hpp), and in a dense
 // window at the start integrates both power terms step by step to show how much of the observed
 // change of E they account for.
+//
+// The same runs with the exact conservative force (`world-model:force=exact`, the gradient of
+// Phi_eff by the heads' reverse passes, REFERENCE-v2.md 3) separate the two causes of E's change
+// that the direct heads mix (issue 15): `world_model_exact` (and its design-sign twin) swaps only
+// the force, so the mismatch term is gone and E changes through the control's work, the
+// projection clamp and the scheme's error; `world_model_exact_uncontrolled` also drops the
+// control, which leaves a conservative Hamiltonian system whose E a palindromic scheme keeps
+// bounded until a sample reaches the clamp. Every run records the fraction of sample-steps at
+// the clamp and the largest |E - E0| before each sample's first clamp beside the overall one.
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -46,6 +55,7 @@
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
 #include "integrators/fields/field_spec.hpp"
+#include "integrators/fields/world_model_spec.hpp"
 #include "integrators/fits/conservativity_defect.hpp"
 #include "integrators/fits/model_targets.hpp"
 #include "integrators/noise.hpp"
@@ -258,6 +268,7 @@ struct WmTrace {
   std::vector<Vec<double>> dE;
   Vec<double> E0;
   long clamp_events = 0;       // steps x samples at the projection radius
+  double E_err_max_before_clamp = 0;  // largest finite |E - E0| over sample-steps before that sample's first clamp
   long first_clamp = -1;       // first step with a sample at the projection radius (-1: never)
   long first_nonfinite = -1;   // first step with a non-finite energy (-1: never)
 };
@@ -282,14 +293,19 @@ WmTrace run_world_model(const Variant& var, const Field<double>& field, const St
   }
   const std::vector<long> rec = record_steps(n, per_decade);
   size_t next = 0;
+  std::vector<bool> clamped(size_t(B), false);  // per sample: has it reached the projection radius yet
   integrate(stepper, z, p, field, noise, n, [&](const StepState<double>& st) {
     const long i = st.step;
     const Vec<double> E = energy(st.phi());
-    for (Index b = 0; b < B; ++b)
+    for (Index b = 0; b < B; ++b) {
       if (z.row(b).norm() >= geom::kProjectRadius * (1 - 1e-12)) {
         ++tr.clamp_events;
+        clamped[size_t(b)] = true;
         if (tr.first_clamp < 0) tr.first_clamp = i;
       }
+      const double e = std::abs(E(b) - tr.E0(b));
+      if (!clamped[size_t(b)] && std::isfinite(e)) tr.E_err_max_before_clamp = std::max(tr.E_err_max_before_clamp, e);
+    }
     if (tr.first_nonfinite < 0 && !E.allFinite()) tr.first_nonfinite = i;
     const bool record = next < rec.size() && rec[next] == i;
     if (i <= dense || record) {
@@ -331,6 +347,18 @@ Figure energy_figure(const std::string& title) {
   f.key = "top left";
   return f;
 }
+
+// A field with its control part removed (the force and phi are the inner field's): with the
+// exact force this is the conservative system whose E the flow conserves.
+class UncontrolledField final : public ForwardingField<double> {
+ public:
+  using ForwardingField<double>::ForwardingField;
+  void evaluate(const Mat<double>& z, FieldValues<double>& out) const override {
+    inner().evaluate(z, out);
+    out.control.setZero();
+  }
+  std::string name() const override { return inner().name() + " without control"; }
+};
 
 }  // namespace
 
@@ -375,30 +403,46 @@ int main(int argc, char** argv) {
     // alpha dU into -alpha dU): the shipped drive ejects every frictionless trajectory to the
     // projection radius.
     std::vector<std::unique_ptr<fits::FixedContextModelField<double>>> model_fields;
+    std::vector<std::unique_ptr<Field<double>>> exact_fields, uncontrolled_fields;
     std::vector<std::unique_ptr<fields::HyperbolicDriveField<double>>> flips;
     struct WmField {
-      std::string key;   // "world_model" or "world_model_design_sign", plus the model's suffix
-      std::string base;  // the key without the suffix
-      size_t model;      // index into models
+      std::string key;     // the base name, plus the model's suffix
+      std::string base;    // "world_model", "world_model_exact", ..., each also with "_design_sign"
+      std::string prefix;  // of its summary keys: "wm", "wm_flip", "wm_exact", "wm_exact_flip", ...
+      size_t model;        // index into models
       std::unique_ptr<Field<double>> field;
       const fields::AnalyticField<double>* extra;  // the analytic term added to the model, or null
+      bool exact;          // the exact conservative force (one combined figure per model)
     };
     std::vector<WmField> wm_fields;
+    fields::install_world_model_field<double>();
+    // A model field as shipped and with the design sign of the drive.
+    auto add_with_design_sign = [&](size_t k, const std::string& base, const std::string& prefix, const Field<double>& f,
+                                    bool exact) {
+      using View = ForwardingField<double>;  // a non-owning view, so fields are summed without copies
+      wm_fields.push_back({model_name_of(models[k], base), base, prefix, k, std::make_unique<View>(f), nullptr, exact});
+      std::vector<std::unique_ptr<Field<double>>> terms;
+      terms.push_back(std::make_unique<View>(f));
+      terms.push_back(std::make_unique<View>(*flips[k]));
+      wm_fields.push_back({model_name_of(models[k], base + "_design_sign"), base + "_design_sign", prefix + "_flip", k,
+                           std::make_unique<fields::SumField<double>>(std::move(terms)), flips[k].get(), exact});
+    };
     for (size_t k = 0; k < nmod; ++k) {
       const ModelConfig& mc = wmodels[k].config();
       model_fields.push_back(std::make_unique<fits::FixedContextModelField<double>>(
           wmodels[k], fits::chart_weights_row(mc.num_charts, cfg.wm_chart),
           Mat<double>::Constant(1, mc.action_width(), cfg.wm_action)));
+      // The same chart weights and action as the direct field, with the exact force.
+      exact_fields.push_back(fields::make_field<double>(
+          "world-model:weights=" + models[k].weights.string() +
+              (cfg.wm_chart >= 0 ? ",chart=" + std::to_string(cfg.wm_chart) : std::string()) +
+              ",action=" + fields::format_param(cfg.wm_action) + ",force=exact",
+          mc.latent_dim));
+      uncontrolled_fields.push_back(std::make_unique<UncontrolledField>(*exact_fields.back()));
       flips.push_back(std::make_unique<fields::HyperbolicDriveField<double>>(mc.latent_dim, -2.0 * mc.alpha_potential));
-      // A non-owning view of a field, so the model field and the flip can be summed without copies.
-      using View = ForwardingField<double>;  // a non-owning term of the sum
-      wm_fields.push_back({model_name_of(models[k], "world_model"), "world_model", k,
-                           std::make_unique<View>(*model_fields[k]), nullptr});
-      std::vector<std::unique_ptr<Field<double>>> terms;
-      terms.push_back(std::make_unique<View>(*model_fields[k]));
-      terms.push_back(std::make_unique<View>(*flips[k]));
-      wm_fields.push_back({model_name_of(models[k], "world_model_design_sign"), "world_model_design_sign", k,
-                           std::make_unique<fields::SumField<double>>(std::move(terms)), flips[k].get()});
+      add_with_design_sign(k, "world_model", "wm", *model_fields[k], false);
+      add_with_design_sign(k, "world_model_exact", "wm_exact", *exact_fields[k], true);
+      add_with_design_sign(k, "world_model_exact_uncontrolled", "wm_exact_free", *uncontrolled_fields[k], true);
     }
     const Start wm_start = make_start(cfg.wm_batch, wmodels.front().config().latent_dim, cfg.wm_r_min, cfg.wm_r_max,
                                       cfg.wm_speed, derive_seed(opt.seed, 1000));
@@ -510,8 +554,8 @@ int main(int argc, char** argv) {
                    {"field", "config", "step", "t", "energy_change", "mismatch_work", "control_work",
                     "predicted_change", "mismatch_power", "control_power"});
     struct WmSummary {
-      double E_err_final = 0, E_err_max = 0, mismatch_rel = 0, mismatch_rel_learned = 0, dense_change = 0,
-             dense_mismatch = 0, dense_control = 0, dense_residual = 0;
+      double E_err_final = 0, E_err_max = 0, E_err_max_before_clamp = 0, clamp_fraction = 0, mismatch_rel = 0,
+             mismatch_rel_learned = 0, dense_change = 0, dense_mismatch = 0, dense_control = 0, dense_residual = 0;
       long clamp_events = 0, first_clamp = -1, first_nonfinite = -1;
     };
     std::map<std::pair<size_t, std::string>, WmSummary> wms;  // (index of the field in wm_fields, config)
@@ -524,6 +568,8 @@ int main(int argc, char** argv) {
       const Index B = tr.E0.size();
       WmSummary ws;
       ws.clamp_events = tr.clamp_events, ws.first_clamp = tr.first_clamp, ws.first_nonfinite = tr.first_nonfinite;
+      ws.E_err_max_before_clamp = tr.E_err_max_before_clamp;
+      ws.clamp_fraction = double(tr.clamp_events) / (double(B) * double(cfg.wm_steps));
       // Recorded points (finite states only): |force - grad Phi| relative to |force| and to its
       // learned part |force - analytic drive|.
       std::vector<size_t> finite;
@@ -660,10 +706,13 @@ int main(int argc, char** argv) {
       const WmField& wf = wm_fields[f];
       const ModelConfig& mc = wmodels[wf.model].config();
       ModelSummary msum(sum, models[wf.model]);  // the default model keeps its keys
-      const std::string k = std::string(wf.base == "world_model" ? "wm" : "wm_flip") + (label == "seed" ? "_seed" : "_baoab");
+      const std::string k = wf.prefix + (label == "seed" ? "_seed" : "_baoab");
       const std::string what = label + " on " + wf.key + ": ";
       msum.add(k + "_energy_error_final", ws.E_err_final, what + "|E - E0| at the end (max over the batch)", 2);
       msum.add(k + "_energy_error_max", ws.E_err_max, what + "largest finite |E - E0| along the run", 2);
+      msum.add(k + "_energy_error_max_before_clamp", ws.E_err_max_before_clamp,
+               what + "largest finite |E - E0| over the sample-steps before that sample's first clamp", 2);
+      msum.add(k + "_clamp_fraction", ws.clamp_fraction, what + "fraction of the sample-steps at the projection radius", 2);
       msum.add(k + "_mismatch_rel", ws.mismatch_rel, what + "rms of |force - grad Phi_eff| / |force| before the first clamp", 2);
       msum.add(k + "_mismatch_rel_learned", ws.mismatch_rel_learned,
               what + "rms of |force - grad Phi_eff| / |force - analytic drive| before the first clamp", 2);
@@ -687,6 +736,20 @@ int main(int argc, char** argv) {
                         {"seed max |E - E0|", "wm_seed_energy_error_max"},
                         {"design sign: BAOAB max |E - E0|", "wm_flip_baoab_energy_error_max"},
                         {"design sign: first clamp t", "wm_flip_baoab_first_clamp_t"}},
+                       2);
+    // The two causes of E's change separated (BAOAB): the force/potential mismatch (direct against
+    // exact force), the control's work (exact with and without control) and the clamp (all
+    // sample-steps against those before each sample's first clamp).
+    write_models_table(out.path("table_exact_models.csv"), header, sum, models,
+                       {{"at clamp", "wm_baoab_clamp_fraction"},
+                        {"direct max |E - E0|", "wm_baoab_energy_error_max"},
+                        {"direct before clamp", "wm_baoab_energy_error_max_before_clamp"},
+                        {"exact max |E - E0|", "wm_exact_baoab_energy_error_max"},
+                        {"exact before clamp", "wm_exact_baoab_energy_error_max_before_clamp"},
+                        {"exact no control: at clamp", "wm_exact_free_baoab_clamp_fraction"},
+                        {"exact no control: max |E - E0|", "wm_exact_free_baoab_energy_error_max"},
+                        {"exact no control: before clamp", "wm_exact_free_baoab_energy_error_max_before_clamp"},
+                        {"same with design sign: max |E - E0|", "wm_exact_free_flip_baoab_energy_error_max"}},
                        2);
 
     // Figures.
@@ -730,7 +793,18 @@ int main(int argc, char** argv) {
       fig.key = "bottom right";
       render(fig, out.path("h_scaling"));
     }
+    for (size_t k = 0; k < nmod; ++k) {  // the exact-force runs beside the direct ones, BAOAB
+      Figure fig = energy_figure("world model " + models[k].name +
+                                 ", BAOAB (gamma = 0, T_c = 0): |E - E0| with the direct and the exact force");
+      fig.y.label = "|E - E0| (max over batch)";
+      for (const WmField& wf : wm_fields)
+        if (wf.model == k)
+          fig.series.push_back({out.path("world_model.csv"), "t", "energy_error_max", {{"field", wf.key}, {"config", "BAOAB"}},
+                                "", wf.base, Style::lines});
+      render(fig, out.path(model_name_of(models[k], "energy_exact")));
+    }
     for (const WmField& wf : wm_fields) {
+      if (wf.exact) continue;  // in energy_exact
       const fs::path w_csv = out.path("world_model.csv");
       Figure fig;
       fig.title = wf.key + " (gamma = 0, T_c = 0): monitored energy error and force/gradient mismatch";

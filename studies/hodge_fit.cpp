@@ -8,7 +8,9 @@
 // 2. Every listed world model (results/model/models.json, --models; D = 16): force head, kick
 //    (force - control) and learned part (force - alpha dU) at uniform chart weights and zero
 //    action, for a ladder of bases; the conservativity defect |force - grad Phi_eff| / |force| for
-//    uniform and one-hot chart weights; the reference's own Hodge diagnostic on rollouts of the
+//    uniform and one-hot chart weights, of the direct force heads and of the exact conservative
+//    force (exact_force_terms, REFERENCE-v2.md 3: reverse mode, against the forward-mode Jet
+//    gradient, so its defect is rounding); the reference's own Hodge diagnostic on rollouts of the
 //    same model, for comparison. Rows carry a `model` column; the default model keeps the summary
 //    keys it had alone, every other model's keys end in its name (common/model_outputs.hpp).
 // 3. Identification of gamma, alpha, beta_curl and the kick weight from seed-scheme trajectories
@@ -251,14 +253,19 @@ int main(int argc, char** argv) {
     // The defect at the held-out points of the model fits, for uniform and one-hot charts, and the
     // reference's diagnostic on rollouts, per model (every model sees the same points and seeds).
     std::vector<std::vector<ConservativityDefect>> defects(nm);  // [model][uniform, chart 0, ...]
+    std::vector<std::vector<ConservativityDefect>> exact_defects(nm);  // the same with the exact force
     std::vector<ReferenceDiagnostic> refs(nm);
     for (size_t k = 0; k < nm; ++k) {
       const ModelConfig& mc = config_of(k);
       const HodgeFitOptions o = model_fit_options(0, 0, model_samples, derive_seed(opt.seed, 2));
       const Mat<double> zd = sample_ball(model_samples, mc.latent_dim, o.radius, o.seed, 1);
       defects[k].resize(size_t(mc.num_charts) + 1);
-      parallel_for(defects[k].size(), opt.threads, [&](size_t c) {
-        defects[k][c] = conservativity_defect(*targets[k].front().model, zd, chart_weights_row(mc.num_charts, int(c) - 1));
+      exact_defects[k].resize(defects[k].size());
+      parallel_for(2 * defects[k].size(), opt.threads, [&](size_t i) {
+        const size_t c = i / 2;
+        const bool exact = i % 2 == 1;
+        (exact ? exact_defects : defects)[k][c] =
+            conservativity_defect(*targets[k].front().model, zd, chart_weights_row(mc.num_charts, int(c) - 1), exact);
       });
       bar.advance();
       refs[k] = reference_diagnostic(*targets[k].front().model, opt.quick ? 8 : 32, opt.quick ? 4 : 16,
@@ -343,14 +350,16 @@ int main(int argc, char** argv) {
       CsvHeader th = header;
       th.extra.emplace_back("digits", "3");
       CsvWriter csv(out.path("table_defect.csv"), th,
-                    {"model", "chart weights", "force rms", "learned rms", "mismatch rms", "defect",
+                    {"model", "force", "chart weights", "force rms", "learned rms", "mismatch rms", "defect",
                      "defect of learned part"});
       for (size_t m = 0; m < nm; ++m)
-        for (size_t k = 0; k < defects[m].size(); ++k) {
-          const ConservativityDefect& d = defects[m][k];
-          csv.row({models[m].name, k == 0 ? std::string("uniform") : "chart " + std::to_string(k - 1), d.force_rms,
-                   d.learned_rms, d.mismatch_rms, d.defect, d.defect_learned});
-        }
+        for (const bool exact : {false, true})  // the exact force: uniform charts only (all charts: the summary)
+          for (size_t k = 0; k < (exact ? 1 : defects[m].size()); ++k) {
+            const ConservativityDefect& d = (exact ? exact_defects : defects)[m][k];
+            csv.row({models[m].name, std::string(exact ? "exact" : "direct"),
+                     k == 0 ? std::string("uniform") : "chart " + std::to_string(k - 1), d.force_rms, d.learned_rms,
+                     d.mismatch_rms, d.defect, d.defect_learned});
+          }
       csv.close();
     }
     {
@@ -447,7 +456,7 @@ int main(int argc, char** argv) {
     mth.extra.emplace_back("digits", "3");
     CsvWriter models_table(out.path("table_models.csv"), mth,
                            {"model", "learned share", "force: conservative", "force: solenoidal", "force: residual",
-                            "learned: conservative", "defect", "reference harmonic max"});
+                            "learned: conservative", "defect", "exact-force defect", "reference harmonic max"});
     for (size_t m = 0; m < nm; ++m) {
       ModelSummary ms(s, models[m]);
       const std::vector<ConservativityDefect>& dm = defects[m];
@@ -474,13 +483,22 @@ int main(int argc, char** argv) {
       ms.add("defect_learned_min_chart", dmin, "smallest learned-part defect over one-hot chart weights");
       ms.add("defect_learned_max_chart", dmax, "largest learned-part defect over one-hot chart weights");
       ms.add("learned_share", dm[0].learned_rms / dm[0].force_rms, "|force - alpha dU| / |force|, uniform charts");
+      double exact_max = 0;
+      for (const ConservativityDefect& d : exact_defects[m]) exact_max = std::max(exact_max, d.defect);
+      ms.add("defect_exact", exact_defects[m][0].defect,
+             "conservativity defect of the exact force (exact_force_terms) against the Jet gradient, uniform chart weights", 2);
+      ms.add("defect_exact_learned", exact_defects[m][0].defect_learned,
+             "the same relative to the exact force's learned part force - alpha dU", 2);
+      ms.add("defect_exact_max_chart", exact_max, "largest exact-force defect over uniform and one-hot chart weights", 2);
+      ms.add("exact_force_rms_ratio", exact_defects[m][0].force_rms / dm[0].force_rms,
+             "|exact force| / |direct force|, uniform charts");
       ms.add("reference_harmonic_mean", refs[m].harmonic_mean, "the reference's harmonic ratio on rollouts: mean", 2);
       ms.add("reference_harmonic_max", refs[m].harmonic_max, "the reference's harmonic ratio on rollouts: max", 2);
       ms.add("reference_solenoidal_mean", refs[m].solenoidal_mean, "the reference's solenoidal ratio on rollouts: mean");
       const HodgeFitResult& force = model_fit_of(m, "force", bp, bq);
       models_table.row({models[m].name, dm[0].learned_rms / dm[0].force_rms, force.holdout.conservative,
                         force.holdout.solenoidal, force.holdout.residual, big.holdout.conservative, dm[0].defect,
-                        refs[m].harmonic_max});
+                        exact_defects[m][0].defect, refs[m].harmonic_max});
     }
     models_table.close();
 

@@ -52,16 +52,19 @@ const std::vector<StudyCase>& cases() {
        {"presets_world_model", "rotations_world_model"}},
       {"energy_drift",
        {"summary.csv", "energy.csv", "growth.csv", "h_scaling.csv", "world_model.csv", "world_model_power.csv",
-        "table_models.csv"},
+        "table_models.csv", "table_exact_models.csv"},
        {"envelope_harmonic", "variants_curl_multi", "energy_error", "h_scaling", "energy_world_model",
         "energy_world_model_design_sign", "power_world_model_design_sign"},
        {"baoab_envelope", "baoab_growth", "seed_envelope", "aboba_envelope", "baoab_h_slope", "wm_flip_baoab_energy_error_max",
         "wm_flip_baoab_mismatch_rel", "wm_flip_baoab_dense_change", "wm_flip_baoab_dense_control_work",
-        "wm_flip_baoab_dense_mismatch_work", "wm_baoab_mismatch_rel"},
+        "wm_flip_baoab_dense_mismatch_work", "wm_baoab_mismatch_rel", "wm_baoab_clamp_fraction",
+        "wm_baoab_energy_error_max_before_clamp", "wm_exact_baoab_mismatch_rel", "wm_exact_free_flip_baoab_energy_error_max"},
        {{"world_model.csv", "world_model"}, {"world_model.csv", "world_model_design_sign"},
-        {"world_model_power.csv", "world_model"}},
-       {"wm_baoab_mismatch_rel", "wm_flip_baoab_energy_error_max", "wm_seed_energy_error_final", "wm_h"},
-       {"energy_world_model", "power_world_model_design_sign"}},
+        {"world_model_power.csv", "world_model"}, {"world_model.csv", "world_model_exact"},
+        {"world_model.csv", "world_model_exact_uncontrolled_design_sign"}},
+       {"wm_baoab_mismatch_rel", "wm_flip_baoab_energy_error_max", "wm_seed_energy_error_final", "wm_h",
+        "wm_exact_baoab_mismatch_rel", "wm_exact_free_baoab_energy_error_max"},
+       {"energy_world_model", "power_world_model_design_sign", "energy_exact"}},
       {"sampling",
        {"summary.csv", "flat.csv", "flat_replicas.csv", "flat_exact.csv", "ball.csv", "ball_replicas.csv",
         "ball_histogram.csv", "ball_exact_density.csv", "table_flat.csv"},
@@ -137,6 +140,13 @@ TEST_P(S2Smoke, QuickRunWritesFilesWithFiniteHeadlinesAndIsThreadIndependent) {
     for (const std::string& k : c.model_keys) EXPECT_TRUE(values.count(cwm::study::model_name_of(m, k))) << c.name << ": no key " << cwm::study::model_name_of(m, k);
     for (const std::string& f : c.model_figures)
       EXPECT_TRUE(fs::exists(one / (cwm::study::model_name_of(m, f) + ".png"))) << c.name << ": no figure " << cwm::study::model_name_of(m, f);
+    // The exact conservative force is the gradient of Phi_eff along its own trajectories.
+    if (c.name == "energy_drift")
+      for (const std::string k : {"wm_exact_baoab_mismatch_rel", "wm_exact_seed_mismatch_rel"}) {
+        double v = 1;
+        EXPECT_TRUE(cwm::study::parse_double(values[cwm::study::model_name_of(m, k)], v));
+        EXPECT_LT(v, 1e-8) << m.name << ": " << k;
+      }
   }
 
   // Every CSV is the same with two threads: the work split decides when items run, never what they compute.

@@ -123,6 +123,9 @@ TEST(HodgeVerdictTable, OneRowPerModelWithBothVerdictsAndHodgeFitsNumbers) {
     const HodgeVerdict fitv = hodge_verdict(fc, fs_, fr);
     EXPECT_EQ(t.cell(r, "hodge_fit verdict"), fitv.word()) << m.name;
     EXPECT_GT(d, 0.0);
+    // The exact conservative force is the gradient of Phi_eff: its defect against the Jet
+    // gradient is rounding, where the direct heads' is O(1).
+    EXPECT_LT(value(f, model_name_of(m, "defect_exact_max_chart")), 1e-9) << m.name;
     certified_unhealthy += ref.healthy && !fitv.healthy;
   }
   EXPECT_EQ(value(h, "certified_unhealthy"), double(certified_unhealthy));
