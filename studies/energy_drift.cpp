@@ -268,7 +268,7 @@ struct WmTrace {
   std::vector<Vec<double>> dE;
   Vec<double> E0;
   long clamp_events = 0;       // steps x samples at the projection radius
-  double E_err_max_before_clamp = 0;  // largest finite |E - E0| over sample-steps before that sample's first clamp
+  double E_err_max_before_clamp = 0;  // largest finite |E - E0| at the recorded steps before that sample's first clamp
   long first_clamp = -1;       // first step with a sample at the projection radius (-1: never)
   long first_nonfinite = -1;   // first step with a non-finite energy (-1: never)
 };
@@ -303,8 +303,6 @@ WmTrace run_world_model(const Variant& var, const Field<double>& field, const St
         clamped[size_t(b)] = true;
         if (tr.first_clamp < 0) tr.first_clamp = i;
       }
-      const double e = std::abs(E(b) - tr.E0(b));
-      if (!clamped[size_t(b)] && std::isfinite(e)) tr.E_err_max_before_clamp = std::max(tr.E_err_max_before_clamp, e);
     }
     if (tr.first_nonfinite < 0 && !E.allFinite()) tr.first_nonfinite = i;
     const bool record = next < rec.size() && rec[next] == i;
@@ -318,6 +316,8 @@ WmTrace run_world_model(const Variant& var, const Field<double>& field, const St
         double emax = 0, emean = 0, rmax = 0;
         for (Index b = 0; b < B; ++b) {
           const double e = std::abs(E(b) - tr.E0(b));
+          // At the recorded steps, as E_err_max: the two maxima are taken over the same steps.
+          if (!clamped[size_t(b)] && std::isfinite(e)) tr.E_err_max_before_clamp = std::max(tr.E_err_max_before_clamp, e);
           // NaN propagates on purpose: a non-finite energy is written as such, not as 0.
           emax = std::isnan(e) || std::isnan(emax) ? std::nan("") : std::max(emax, e);
           emean += e / double(B), rmax = std::max(rmax, z.row(b).norm());
@@ -711,7 +711,7 @@ int main(int argc, char** argv) {
       msum.add(k + "_energy_error_final", ws.E_err_final, what + "|E - E0| at the end (max over the batch)", 2);
       msum.add(k + "_energy_error_max", ws.E_err_max, what + "largest finite |E - E0| along the run", 2);
       msum.add(k + "_energy_error_max_before_clamp", ws.E_err_max_before_clamp,
-               what + "largest finite |E - E0| over the sample-steps before that sample's first clamp", 2);
+               what + "largest finite |E - E0| at the recorded steps before that sample's first clamp", 2);
       msum.add(k + "_clamp_fraction", ws.clamp_fraction, what + "fraction of the sample-steps at the projection radius", 2);
       msum.add(k + "_mismatch_rel", ws.mismatch_rel, what + "rms of |force - grad Phi_eff| / |force| before the first clamp", 2);
       msum.add(k + "_mismatch_rel_learned", ws.mismatch_rel_learned,

@@ -351,7 +351,7 @@ int main(int argc, char** argv) {
       }
       csv.close();
     }
-    sum.add("well_T", cfg.well_T, "R2: temperature of the harmonic well", 2);
+    sum.add("well_t", cfg.well_T, "R2: temperature of the harmonic well", 2);
     sum.add("well_omega", cfg.well_omega, "R2: omega of the harmonic well", 2);
     sum.add("well_dim", cfg.well_dim, "R2: dimension of the harmonic well", 2);
     for (size_t k = 0; k < nm; ++k) {
