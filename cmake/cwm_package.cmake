@@ -5,8 +5,9 @@
 #   target_link_libraries(app PRIVATE cwm::model cwm::integrators)
 # One imported target per layer of cmake/layers.txt, each linking the layers below it:
 # cwm::core (scalar types, geometry, I/O, Philox draws), cwm::integrators (schemes, sub-steps,
-# analytic fields), cwm::reference (SUNDIALS and Odeint reference solvers), cwm::model (networks,
-# the world model, losses, gradients, training, data) and cwm::fits (Ceres Hodge fits,
+# analytic fields), cwm::model (networks, the world model, losses, gradients, training, data),
+# cwm::runs (a scheme run on a field spec), cwm::reference (SUNDIALS and Odeint reference
+# solvers and the reference run of a field spec) and cwm::fits (Ceres Hodge fits,
 # identification). The headers are templates, so a consumer compiles them itself: the package
 # hands it the flags every result here depends on (the ISA level and the pinned Eigen blocking of
 # the top-level CMakeLists.txt, and no errno from the math functions), so its rollouts are the
@@ -16,7 +17,7 @@ include(CMakePackageConfigHelpers)
 set(CWM_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/cwm)
 set(CWM_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/cwm)
 
-foreach(layer core integrators reference model fits)
+foreach(layer core integrators model runs reference fits)
   add_library(cwm::${layer} ALIAS cwm_${layer})
   set_target_properties(cwm_${layer} PROPERTIES EXPORT_NAME ${layer})
 endforeach()
@@ -34,7 +35,7 @@ if(CWM_SANITIZE)
   target_link_options(cwm_core INTERFACE $<INSTALL_INTERFACE:-fsanitize=address,undefined>)
 endif()
 
-install(TARGETS cwm_core cwm_integrators cwm_reference cwm_model cwm_fits EXPORT cwmTargets
+install(TARGETS cwm_core cwm_integrators cwm_model cwm_runs cwm_reference cwm_fits EXPORT cwmTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS cwm cwm-full RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/lib/ DESTINATION ${CWM_INSTALL_INCLUDEDIR}
