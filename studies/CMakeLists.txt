@@ -18,3 +18,5 @@ foreach(src ${CWM_STUDIES})
   list(APPEND CWM_STUDY_TARGETS ${name})
 endforeach()
 set(CWM_STUDY_TARGETS ${CWM_STUDY_TARGETS} PARENT_SCOPE)
+# `cwm compare` (lib/cli/cmd_compare.cpp) measures with the studies' own functions.
+target_link_libraries(cwm PRIVATE cwm_study_common)

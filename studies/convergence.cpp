@@ -47,8 +47,10 @@
 #include "common/progress.hpp"
 #include "common/provenance.hpp"
 #include "common/start_states.hpp"
+#include "common/strong_error.hpp"
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
+#include "common/work_precision.hpp"
 #include "integrators/fields/field_spec.hpp"
 #include "integrators/fits/model_targets.hpp"
 #include "integrators/noise.hpp"
@@ -141,12 +143,7 @@ struct Config {
 
 // The continuous model (stated or Hamiltonian), with force and control scaled by 1 or 1.5, and
 // with the study's friction or none (VV has no O step: it integrates the frictionless system).
-struct System {
-  std::string name;  // "hamiltonian", "stated-force1.5", "hamiltonian-frictionless", ...
-  ref::ModelKind kind;
-  double force_scale;
-  bool frictionless;
-};
+using System = ContinuousSystem;
 std::vector<System> make_systems() {
   std::vector<System> s;
   for (bool fl : {false, true})
@@ -156,21 +153,6 @@ std::vector<System> make_systems() {
   return s;
 }
 const std::vector<System> kSystems = make_systems();
-
-// A field with force, control and phi multiplied by s and the curl unchanged: the system the
-// seed step's 1.5 h of kick per step is consistent with.
-class ScaledField final : public ForwardingField<double> {
- public:
-  ScaledField(const Field<double>& f, double s) : ForwardingField<double>(f), s_(s) {}
-  void evaluate(const Mat<double>& z, FieldValues<double>& out) const override {
-    inner().evaluate(z, out);
-    out.force *= s_, out.control *= s_, out.phi *= s_;
-  }
-  std::string name() const override { return inner().name() + "*" + format_double(s_); }
-
- private:
-  double s_;
-};
 
 // ---- scheme configurations ----
 
@@ -235,60 +217,21 @@ std::vector<std::string> preset_names() {
 
 // ---- initial conditions and references ----
 
-struct Reference {
-  Mat<double> z, p;
-  double floor = 0;        // max |z| difference between cvode-adams and arkode-erk
-  double r_min = 1, r_max = 0;  // radius range of the reference trajectory (sampled)
-  long rhs_evals = 0;
-};
+// References and runs: common/strong_error.hpp (shared with `cwm compare`).
+using Reference = StrongReference;
 
 Reference solve_reference(const Field<double>& base, const System& sys, double gamma, double beta, const Start& s,
                           double t_end, double rtol, double atol) {
-  const ScaledField field(base, sys.force_scale);
-  ref::ModelParams mp;
-  mp.kind = sys.kind;
-  mp.metric = ref::MetricKind::poincare;
-  mp.gamma = sys.frictionless ? 0.0 : gamma;
-  mp.beta_curl = beta;
-  const ref::ContinuousModel model(field, mp);
-  std::vector<double> times;
-  for (int i = 1; i <= 16; ++i) times.push_back(t_end * i / 16.0);
-  const ref::Solution a = ref::solve(model, "cvode-adams", s.z0, s.p0, t_end, rtol, atol, times);
-  const ref::Solution b = ref::solve(model, "arkode-erk", s.z0, s.p0, t_end, rtol, atol);
-  Reference r{a.z, a.p, (a.z - b.z).rowwise().norm().maxCoeff(), 1, 0, a.rhs_evals + b.rhs_evals};
-  for (const Mat<double>& z : a.z_at)
-    for (Index i = 0; i < z.rows(); ++i) {
-      r.r_min = std::min(r.r_min, z.row(i).norm());
-      r.r_max = std::max(r.r_max, z.row(i).norm());
-    }
-  return r;
+  return solve_strong_reference(base, sys, gamma, beta, s, t_end, rtol, atol);
 }
 
 // ---- scheme runs ----
 
-struct RunResult {
-  std::vector<Mat<double>> z, p;  // at t_end, one per k
-};
+using RunResult = HalvingRuns;
 
 RunResult run_scheme(const Variant& var, const Field<double>& field, double gamma, double beta, const Start& s,
                      double t_end, int k_min, int k_max) {
-  const Scheme scheme = find_preset(var.preset)->scheme();
-  RunResult r;
-  ZeroNoise<double> noise;
-  for (int k = k_min; k <= k_max; ++k) {
-    StepParams par;
-    par.h = std::ldexp(1.0, -k);
-    par.gamma = gamma;
-    par.T_c = 0.0;
-    par.beta_curl = beta;
-    apply_variants(par, var.v);
-    Stepper<double> stepper(scheme, par);
-    Mat<double> z = s.z0, p = s.p0;
-    const long n = std::lround(t_end / par.h);
-    integrate(stepper, z, p, field, noise, n);
-    r.z.push_back(z), r.p.push_back(p);
-  }
-  return r;
+  return run_halvings(find_preset(var.preset)->scheme(), var.v, field, gamma, beta, s, t_end, k_min, k_max);
 }
 
 double velocity_error(const Mat<double>& z, const Mat<double>& p, const Mat<double>& zr, const Mat<double>& pr) {
@@ -820,6 +763,64 @@ int main(int argc, char** argv) {
     sum.add("class_rule_exceptions", n_exceptions,
             "configurations whose class differs from the rule: order 2 iff symmetric, consistent, geodesic drift, "
             "rotation not naive, exact factors; no limit iff the reference Mobius epsilon acts");
+    // Work-precision (issue 15 part 3): every preset with its own variants, error against the
+    // system it converges to (the nearest one where it converges to none, as in presets_<field>)
+    // against the field evaluations of the run (force and curl, the stepper's counters; a batch
+    // evaluation counts once). Deterministic, so the CSV holds no CPU times (`cwm compare`
+    // measures those). The summary gives the evaluations needed for a fixed error.
+    const double wp_target = 1e-6, wp_target_wm = 1e-4;
+    {
+      CsvWriter wcsv(out.path("work_precision.csv"), header,
+                     {"field", "config", "system", "converges", "k", "h", "steps", "error", "force_evals", "curl_evals",
+                      "field_evals"});
+      std::map<std::pair<std::string, std::string>, std::pair<std::vector<double>, std::vector<double>>> curves;
+      for (size_t i = 0; i < items.size(); ++i) {
+        const Item& it = items[i];
+        if (!it.var.is_default) continue;
+        const std::string& key = cfg.fields[it.field].key;
+        const std::string lim = converges_to.at({key, it.var.preset}), sys = shown_system(key, it.var.preset, lim);
+        const size_t si = size_t(std::find_if(kSystems.begin(), kSystems.end(), [&](const System& x) { return x.name == sys; }) -
+                                 kSystems.begin());
+        const Reference& r = refs[it.field * kSystems.size() + si];
+        auto& [errs, evals] = curves[{key, it.var.preset}];
+        for (size_t j = 0; j < runs[i].z.size(); ++j) {
+          const double e = strong_error(runs[i].z[j], r.z);
+          const long fe = runs[i].force_evals[j], ce = runs[i].curl_evals[j];
+          wcsv.row({key, it.var.preset, sys, lim != "none", cfg.k_min + int(j), std::ldexp(1.0, -(cfg.k_min + int(j))),
+                    runs[i].steps[j], e, fe, ce, fe + ce});
+          errs.push_back(e), evals.push_back(double(fe + ce));
+        }
+      }
+      wcsv.close();
+      auto key_of = [](std::string k) {
+        std::replace(k.begin(), k.end(), '-', '_');
+        std::transform(k.begin(), k.end(), k.begin(), [](unsigned char c) { return std::tolower(c); });
+        return k;
+      };
+      sum.add("wp_target", wp_target, "work-precision: the error for which the analytic-field evaluations are given", 2);
+      sum.add("wp_target_wm", wp_target_wm, "work-precision: the error for which the world-model evaluations are given", 2);
+      for (const std::string& p : all) {
+        const auto c = curves.find({"harmonic", p});
+        if (c == curves.end()) continue;
+        const double ev = cost_at_error(c->second.first, c->second.second, wp_target);
+        if (std::isfinite(ev))
+          sum.add("wp_" + key_of(p) + "_evals", ev,
+                  p + ": field evaluations per trajectory for error wp_target on the harmonic field (log-log interpolated)", 3);
+      }
+      for (size_t wf = 0; wf < nf; ++wf) {
+        const FieldCase& fc = cfg.fields[wf];
+        if (!fc.world_model) continue;
+        ModelSummary ws(sum, models[size_t(&wm_of(fc) - wms.data())]);
+        for (const std::string& p : all) {
+          const auto c = curves.find({fc.key, p});
+          if (c == curves.end()) continue;
+          const double ev = cost_at_error(c->second.first, c->second.second, wp_target_wm);
+          if (std::isfinite(ev))
+            ws.add("wp_" + key_of(p) + "_evals_wm", ev,
+                   p + ": field evaluations per trajectory for error wp_target_wm on the world model (log-log interpolated)", 3);
+        }
+      }
+    }
     sum.write(out, header);
     // The paper's side-by-side table of the world models (their curls run at wm_beta_scale x beta).
     write_models_table(out.path("table_models.csv"), header, sum, models,
@@ -895,6 +896,21 @@ int main(int argc, char** argv) {
       }
       add_slopes(fig, h_ref, e_at(field, "BAOAB", "hamiltonian") * 4);
       render(fig, out.path("rotations_" + field));
+    }
+    // Work-precision diagrams: error on x, field evaluations on y (WorkPrecisionSet's axes).
+    for (size_t f = 0; f < nf; ++f) {
+      const std::string& key = cfg.fields[f].key;
+      const fs::path wp = out.path("work_precision.csv");
+      Figure fig;
+      fig.title = cfg.fields[f].world_model ? "work-precision; " + wm_conditions(cfg, cfg.fields[f].model)
+                                            : "work-precision: presets on " + fields[f]->name() + ", T_c = 0";
+      fig.x = {"error max_b |z_h(t_end) - z_ref(t_end)| against the system each converges to", "dimensionless", true, {}, {}};
+      fig.y = {"field evaluations per trajectory", "", true, {}, {}};
+      fig.key = "top right";
+      fig.distinct_markers = true;
+      for (const std::string& p : all)
+        fig.series.push_back({wp, "error", "field_evals", {{"field", key}, {"config", p}}, "", p, Style::linespoints});
+      render(fig, out.path("work_precision_" + key));
     }
     for (const auto& name : out.commit()) std::cout << (opt.out_dir / name).string() << '\n';
   });

@@ -34,6 +34,7 @@
 #include "common/config_table.hpp"
 #include "common/csv.hpp"
 #include "common/figure.hpp"
+#include "common/flat_oscillator.hpp"
 #include "common/output_dir.hpp"
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
@@ -229,25 +230,13 @@ StepParams params_for(const std::string& scheme, double h, double gamma, double 
   return par;
 }
 
+// The averages: common/flat_oscillator.hpp (shared with `cwm compare`).
 Accum run_flat(const Config& cfg, const std::string& scheme, double h, std::uint64_t seed) {
   const StepParams par = params_for(scheme, h, cfg.gamma, cfg.kT, Metric::Flat);
-  Stepper<double> stepper(find_preset(scheme)->scheme(), par);
-  const fields::HarmonicField<double> field(1, cfg.omega);
-  PhiloxNoise<double> noise(seed);
-  Mat<double> z(cfg.flat_batch, 1), p(cfg.flat_batch, 1);
-  noise.normal(z), noise.normal(p);  // start from the continuous law (omega = kT = 1 scale)
-  z *= std::sqrt(cfg.kT) / cfg.omega, p *= std::sqrt(cfg.kT);
+  const FlatMoments m = flat_oscillator_moments(find_preset(scheme)->scheme(), par, cfg.omega, cfg.kT, cfg.flat_batch,
+                                                cfg.flat_burn, cfg.flat_steps, seed);
   Accum a;
-  integrate(stepper, z, p, field, noise, cfg.flat_burn + cfg.flat_steps, [&](const StepState<double>& st) {
-    if (st.step <= cfg.flat_burn) return;
-    for (Index b = 0; b < z.rows(); ++b) {
-      const double x = z(b, 0), q = p(b, 0);
-      a.x2 += x * x, a.p2 += q * q;
-      a.grad2 += std::pow(cfg.omega * cfg.omega * x, 2), a.lap += cfg.omega * cfg.omega;
-      ++a.samples;
-    }
-  });
-  a.x2 /= double(a.samples), a.p2 /= double(a.samples), a.grad2 /= double(a.samples), a.lap /= double(a.samples);
+  a.x2 = m.x2, a.p2 = m.p2, a.grad2 = m.grad2, a.lap = m.lap, a.samples = m.samples;
   return a;
 }
 

@@ -9,6 +9,7 @@
 #include <gnuplot-iostream.h>
 #include <limits>
 #include <sstream>
+#include <iterator>
 #include <stdexcept>
 
 #include "common/csv.hpp"
@@ -186,12 +187,17 @@ std::string gnuplot_script(const Figure& fig, const PlotInputs& in, const std::s
     g << gq(in.data_files[i].string()) << " using (column(\"" << s.x << "\")):(column(\"" << s.y << "\"))";
     const bool err = !s.y_error.empty();
     if (err) g << ":(column(\"" << s.y_error << "\"))";
+    // distinct_markers: a marker and a dash pattern per series besides the colour, so no two
+    // series look alike even where gnuplot's eight colours repeat or the print is grey.
+    static constexpr int kMarkers[] = {7, 5, 9, 11, 13, 15, 1, 2, 3, 4, 6, 8, 10, 12, 14};
+    const std::string pt = fig.distinct_markers ? std::to_string(kMarkers[i % std::size(kMarkers)]) : "7";
     switch (s.style) {
       case Style::lines: g << (err ? " with yerrorlines pt -1" : " with lines"); break;
-      case Style::points: g << (err ? " with yerrorbars pt 7 ps 0.8" : " with points pt 7 ps 0.8"); break;
-      case Style::linespoints: g << (err ? " with yerrorlines pt 7 ps 0.8" : " with linespoints pt 7 ps 0.8"); break;
+      case Style::points: g << (err ? " with yerrorbars pt " : " with points pt ") << pt << " ps 0.8"; break;
+      case Style::linespoints: g << (err ? " with yerrorlines pt " : " with linespoints pt ") << pt << " ps 0.8"; break;
     }
     g << " lw 1.5 lt " << (i + 1);
+    if (fig.distinct_markers) g << " dt " << (i % 5 + 1);
     g << (s.title.empty() ? std::string(" notitle") : " title " + gq(s.title));
   }
   for (size_t k = 0; k < fig.slopes.size(); ++k) {

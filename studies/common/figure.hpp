@@ -50,6 +50,7 @@ struct Figure {
   std::vector<Series> series;
   std::vector<ReferenceSlope> slopes;
   std::string key = "top left";  // gnuplot `set key` placement
+  bool distinct_markers = false;  // each series its own marker and dash pattern, not only its colour
 };
 
 struct RenderedFigure {

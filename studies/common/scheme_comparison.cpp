@@ -1,0 +1,192 @@
+// The measurements of `cwm compare` (scheme_comparison.hpp), each the studies' own function.
+#include "common/scheme_comparison.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "common/flat_oscillator.hpp"
+#include "common/parallel.hpp"
+#include "common/start_states.hpp"
+#include "common/strong_error.hpp"
+#include "integrators/fields/analytic.hpp"
+
+namespace cwm::study {
+
+namespace ref = cwm::reference;
+
+nlohmann::json CompareSettings::json() const {
+  return {{"model", ref::to_string(model)},
+          {"gamma", gamma},
+          {"beta_curl", beta_curl},
+          {"batch", batch},
+          {"r_min", r_min},
+          {"r_max", r_max},
+          {"speed", speed},
+          {"t_end", t_end},
+          {"k_min", k_min},
+          {"k_max", k_max},
+          {"rtol", rtol},
+          {"atol", atol},
+          {"reference_solver", "cvode-adams"},
+          {"check_solver", "arkode-erk"},
+          {"fit_h_max", fit_h_max},
+          {"fit_floor_factor", fit_floor_factor},
+          {"energy_h", energy_h},
+          {"energy_steps", energy_steps},
+          {"per_decade", per_decade},
+          {"fit_decades", fit_decades},
+          {"h", h},
+          {"omega", omega},
+          {"kT", kT},
+          {"sampling_gamma", sampling_gamma},
+          {"replicas", replicas},
+          {"sampling_batch", sampling_batch},
+          {"burn", burn},
+          {"steps", steps},
+          {"stab_h_min", stab_h_min},
+          {"stab_h_max", stab_h_max},
+          {"stab_t", stab_t},
+          {"bisections", bisections}};
+}
+
+namespace {
+
+const double kNan = std::numeric_limits<double>::quiet_NaN();
+
+// Order against the continuous model; verdict "inconsistent" when the error does not fall at the
+// finest halving in the window (order <= 1/2, the convergence study's test for "no limit").
+StrongResult strong_order(const ComparedScheme& cs, const Field<double>& field, const CompareSettings& c,
+                          const Start& start, HalvingRuns& runs) {
+  const bool frictionless = letter_totals(cs.scheme).of('O') == 0;
+  const ContinuousSystem sys{ref::to_string(c.model) + (frictionless ? "-frictionless" : ""), c.model, 1.0,
+                             frictionless};
+  const StrongReference r = solve_strong_reference(field, sys, c.gamma, c.beta_curl, start, c.t_end, c.rtol, c.atol);
+  runs = run_halvings(cs.scheme, cs.variants, field, c.gamma, c.beta_curl, start, c.t_end, c.k_min, c.k_max);
+  StrongResult s;
+  s.system = sys.name;
+  s.floor = r.floor;
+  for (std::size_t j = 0; j < runs.z.size(); ++j) {
+    s.h.push_back(std::ldexp(1.0, -(c.k_min + int(j))));
+    const double e = strong_error(runs.z[j], r.z);
+    s.error.push_back(std::isfinite(e) ? e : std::numeric_limits<double>::infinity());
+    s.steps.push_back(runs.steps[j]);
+    s.field_evals.push_back(runs.force_evals[j] + runs.curl_evals[j]);
+    s.cpu_seconds.push_back(runs.cpu_seconds[j]);
+  }
+  s.halving = halving_orders(s.error);
+  const double floor = std::max(r.floor, 1e-15) * c.fit_floor_factor;
+  const auto window = asymptotic_window(s.h, s.error, c.fit_h_max, floor, 2);
+  s.fit = fit_line(window);
+  s.window_h_min = kNan, s.window_h_max = kNan;
+  double finest_halving = kNan;
+  for (std::size_t j = 0; j < s.h.size(); ++j)
+    if (s.h[j] <= c.fit_h_max * (1 + 1e-12) && s.error[j] > floor && std::isfinite(s.error[j])) {
+      if (std::isnan(s.window_h_max)) s.window_h_max = s.h[j];
+      s.window_h_min = s.h[j];
+      finest_halving = s.halving[j];
+    }
+  s.constant = kNan;
+  if (window.size() >= 2) {
+    double m = 0;
+    for (const auto& [x, y] : window) m += (y - s.fit.slope * x) / double(window.size());
+    s.constant = std::exp2(m);
+  }
+  const bool all_bad = std::none_of(s.error.begin(), s.error.end(), [](double e) { return std::isfinite(e); });
+  if (all_bad) {
+    s.verdict = "diverged at every h tried";
+  } else if (window.size() < 3) {
+    s.verdict = "no order: " + std::to_string(window.size()) + " errors in the window (h <= " +
+                fields::format_param(c.fit_h_max) + ", error > " + format_significant(floor, 2) + ")";
+  } else if (!(s.fit.slope > 0.5) || !(finest_halving > 0.5)) {
+    s.verdict = "inconsistent: error does not fall (slope " + format_significant(s.fit.slope, 2) +
+                ", finest halving " + format_significant(finest_halving, 2) + ")";
+  } else {
+    s.consistent = true;
+    s.verdict = "order " + format_with_error(s.fit.slope, s.fit.slope_se);
+  }
+  return s;
+}
+
+// Replicas of the flat oscillator at h, every replica seeded on its own: the same noise for every
+// scheme (common random numbers), so the schemes' differences are not sampling noise.
+SamplingResult sampling_at_h(const ComparedScheme& cs, const CompareSettings& c, std::uint64_t seed) {
+  StepParams par;
+  par.h = c.h, par.gamma = c.sampling_gamma, par.T_c = c.kT, par.metric = Metric::Flat;
+  apply_variants(par, cs.variants);
+  SamplingResult s;
+  s.x2_exact = c.kT / (c.omega * c.omega);
+  std::vector<double> bias, kin, conf;
+  s.stable = true;
+  for (int r = 0; r < c.replicas; ++r) {
+    const FlatMoments m =
+        flat_oscillator_moments(cs.scheme, par, c.omega, c.kT, c.sampling_batch, c.burn, c.steps, derive_seed(seed, r));
+    // A diverging run overflows its averages; one well beyond any stationary value is no sample either.
+    if (!std::isfinite(m.x2) || !std::isfinite(m.p2) || m.x2 > 1e6 * s.x2_exact) s.stable = false;
+    bias.push_back(m.x2 - s.x2_exact), kin.push_back(m.p2), conf.push_back(m.grad2 / m.lap);
+  }
+  if (!s.stable) {
+    s.x2_bias = s.kinetic_T = s.config_T = MeanInterval{kNan, kNan, kNan, kNan, std::size_t(c.replicas)};
+    s.verdict = "unstable at h = " + fields::format_param(c.h);
+    return s;
+  }
+  s.x2_bias = replica_interval(bias), s.kinetic_T = replica_interval(kin), s.config_T = replica_interval(conf);
+  s.verdict = "bias <x^2> " + format_with_error(s.x2_bias.mean, s.x2_bias.se);
+  return s;
+}
+
+std::string stability_verdict(const StabilityScan& st, const CompareSettings& c) {
+  if (std::isnan(st.largest_stable)) return "unstable at every h tried (h >= " + fields::format_param(c.stab_h_min) + ")";
+  if (std::isinf(st.first_unstable)) return "stable at every h tried (h <= " + format_significant(st.largest_stable, 3) + ")";
+  return "largest stable h " + format_significant(st.largest_stable, 3) + " (unstable at " +
+         format_significant(st.first_unstable, 3) + ")";
+}
+
+}  // namespace
+
+std::vector<SchemeComparison> compare_schemes(const std::vector<ComparedScheme>& schemes, const Field<double>& field,
+                                              const CompareSettings& c, std::uint64_t seed, int threads) {
+  // One set of start states for every scheme and measurement (stream 0); sampling replicas
+  // draw from stream 1.
+  const Start start = make_start(c.batch, field.dim(), c.r_min, c.r_max, c.speed, derive_seed(seed, 0));
+  const std::uint64_t sampling_seed = derive_seed(seed, 1);
+  std::vector<SchemeComparison> out(schemes.size());
+  parallel_for(schemes.size(), threads, [&](std::size_t i) {
+    const ComparedScheme& cs = schemes[i];
+    SchemeComparison& r = out[i];
+    r.scheme = cs;
+    HalvingRuns runs;
+    r.strong = strong_order(cs, field, c, start, runs);
+    // Cost: evaluations per step as the difference of the two finest runs, which leaves out the
+    // first step's evaluation at the start state (the cache has nothing yet); CPU over the three
+    // finest runs.
+    const std::size_t last = runs.steps.size() - 1;
+    const double extra_steps = double(runs.steps[last] - runs.steps[last - 1]);
+    r.force_evals_per_step = double(runs.force_evals[last] - runs.force_evals[last - 1]) / extra_steps;
+    r.curl_evals_per_step = double(runs.curl_evals[last] - runs.curl_evals[last - 1]) / extra_steps;
+    double cpu = 0, particle_steps = 0;
+    for (std::size_t j = runs.steps.size() >= 3 ? runs.steps.size() - 3 : 0; j < runs.steps.size(); ++j)
+      cpu += runs.cpu_seconds[j], particle_steps += double(runs.steps[j]) * double(c.batch);
+    r.cpu_ns_per_particle_step = 1e9 * cpu / particle_steps;
+
+    StepParams ep;
+    ep.h = c.energy_h, ep.gamma = 0.0, ep.T_c = 0.0, ep.beta_curl = c.beta_curl;
+    apply_variants(ep, cs.variants);
+    Stepper<double> stepper(cs.scheme, ep);
+    r.energy = energy_trace(stepper, field, start, c.energy_h, c.energy_steps, c.per_decade, c.fit_decades);
+    if (!std::isfinite(r.energy.envelope_final))
+      r.energy_verdict = "diverged within " + std::to_string(c.energy_steps) + " steps at h = " +
+                         fields::format_param(c.energy_h);
+    else
+      r.energy_verdict = "envelope " + format_significant(r.energy.envelope_final, 2) + ", growth " +
+                         format_with_error(r.energy.growth, r.energy.growth_se);
+
+    r.sampling = sampling_at_h(cs, c, sampling_seed);
+    r.stability = scan_stability(cs.scheme, cs.variants, field, c.beta_curl, start, c.stab_h_min, c.stab_h_max,
+                                 c.bisections, c.stab_t);
+    r.stability_verdict = stability_verdict(r.stability, c);
+  });
+  return out;
+}
+
+}  // namespace cwm::study

@@ -1,0 +1,27 @@
+// Numbers with their uncertainty: a mean with a Student-t confidence interval from independent
+// replicas, and the text of a value printed only to the digits its standard error supports.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace cwm::study {
+
+struct MeanInterval {
+  double mean = 0, se = 0;  // mean over the replicas and its standard error
+  double lo = 0, hi = 0;    // mean -+ t_{level, n-1} se (NaN with fewer than two replicas)
+  std::size_t n = 0;
+};
+
+// The mean of independent replicas with its two-sided `level` (e.g. 0.95) Student-t interval.
+MeanInterval replica_interval(const std::vector<double>& values, double level = 0.95);
+
+// "1.998 ± 0.012": the standard error rounded to two significant digits when its first digit is
+// 1 or 2, else one, and the value to the same decimal place. Without a usable error (NaN, 0,
+// infinite) the value is given to `fallback_digits` significant digits, followed by " (no error
+// estimate)".
+std::string format_with_error(double value, double se, int fallback_digits = 3);
+
+// A value to `digits` significant digits ("1.23e-05", "0.0123"), "nan"/"inf" spelled out.
+std::string format_significant(double value, int digits = 3);
+
+}  // namespace cwm::study
