@@ -40,8 +40,12 @@ std::string format_with_error(double value, double se, int fallback_digits) {
   const int sig = lead < 2.95 ? 2 : 1;  // 0.012 and 0.028 keep two digits, 0.04 one
   const int decimals = sig - 1 - e;
   char buf[96];
-  if (decimals >= 0 && decimals <= 12) {
+  if (decimals >= 0 && decimals <= 6) {
     std::snprintf(buf, sizeof buf, "%.*f ± %.*f", decimals, value, decimals, se);
+  } else if (decimals < 0 && std::abs(value) < 1e15) {
+    // Rounded to the error's last digit: 12346 ± 250 -> "12350 ± 250".
+    const double unit = std::pow(10.0, -decimals);
+    std::snprintf(buf, sizeof buf, "%.0f ± %.0f", std::round(value / unit) * unit, std::round(se / unit) * unit);
   } else {
     // Large or tiny numbers: scientific notation with the error's digits.
     const int ve = value != 0 ? int(std::floor(std::log10(std::abs(value)))) : e;

@@ -1,0 +1,41 @@
+// Replica intervals, uncertainty-aware formatting and the cost at a target error.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "common/uncertainty.hpp"
+#include "common/work_precision.hpp"
+
+namespace cwm::study {
+namespace {
+
+TEST(Uncertainty, ReplicaIntervalIsTheStudentTInterval) {
+  const MeanInterval m = replica_interval({1.0, 2.0, 3.0, 4.0});
+  EXPECT_DOUBLE_EQ(m.mean, 2.5);
+  // sd = sqrt(5/3), se = sd / 2, t_{0.975, 3} = 3.182446305284263
+  EXPECT_NEAR(m.se, std::sqrt(5.0 / 3.0) / 2, 1e-15);
+  EXPECT_NEAR(m.hi - m.mean, 3.182446305284263 * m.se, 1e-12);
+  EXPECT_NEAR(m.mean - m.lo, m.hi - m.mean, 1e-15);
+  EXPECT_TRUE(std::isnan(replica_interval({1.0}).se));
+}
+
+TEST(Uncertainty, ValuesAreGivenToTheDigitsTheirErrorSupports) {
+  EXPECT_EQ(format_with_error(1.99812, 0.0123), "1.998 ± 0.012");
+  EXPECT_EQ(format_with_error(1.0043, 0.004), "1.004 ± 0.004");
+  EXPECT_EQ(format_with_error(0.5, 0.07), "0.50 ± 0.07");
+  EXPECT_EQ(format_with_error(12346.0, 250.0), "12350 ± 250");
+  EXPECT_EQ(format_with_error(2.0, std::nan("")), "2 (no error estimate)");
+  EXPECT_EQ(format_with_error(1.5e-7, 2e-9), "1.500e-07 ± 2.0e-09");
+}
+
+TEST(WorkPrecision, CostAtErrorInterpolatesOnTheLogScales) {
+  // error = 1 / cost^2: error 1e-4 at cost 100.
+  const std::vector<double> cost = {10, 1000, 100000}, err = {1e-2, 1e-6, 1e-10};
+  EXPECT_NEAR(cost_at_error(err, cost, 1e-4), 100, 1e-9);
+  EXPECT_DOUBLE_EQ(cost_at_error(err, cost, 1.0), 10);
+  EXPECT_TRUE(std::isnan(cost_at_error(err, cost, 1e-12)));
+  EXPECT_TRUE(std::isnan(cost_at_error({1e-2, NAN}, {10, 20}, 1e-3)));
+}
+
+}  // namespace
+}  // namespace cwm::study
