@@ -9,13 +9,13 @@
 #include <fstream>
 #include <string>
 
+#include "common/csv.hpp"
 #include "support/run.hpp"
 
 namespace cwm {
 namespace {
 
 using ::testing::HasSubstr;
-using ::testing::Not;
 namespace fs = std::filesystem;
 using test::run_cwm;
 using test::Scratch;
@@ -27,15 +27,6 @@ std::string header_row(const fs::path& csv) {
   std::string line;
   while (std::getline(in, line))
     if (!line.empty() && line[0] != '#') return line;
-  return "";
-}
-
-// The data row of compare.csv whose `scheme` cell is `scheme` (second column).
-std::string row_of(const fs::path& csv, const std::string& scheme) {
-  std::ifstream in(csv);
-  std::string line;
-  while (std::getline(in, line))
-    if (line.find("," + scheme + ",") != std::string::npos && line[0] != '#') return line;
   return "";
 }
 
@@ -83,15 +74,24 @@ TEST_F(Compare, PrintsTheTableAndWritesCsvAndFigures) {
 
 TEST_F(Compare, ReportsOrdersAndInconsistencyAsSuch) {
   ASSERT_EQ(result_->code, 0) << result_->err;
-  // BAOAB: second order; the Lie splitting B A O: first order; seed: 1.5 h of kick per step, so
-  // its error against the unscaled Hamiltonian model does not fall.
-  EXPECT_THAT(row_of(out("compare.csv"), "BAOAB"), HasSubstr("order 2.0"));
-  EXPECT_THAT(row_of(out("compare.csv"), "B A O"), HasSubstr("order 1.0"));
-  EXPECT_THAT(row_of(out("compare.csv"), "seed"), HasSubstr("inconsistent: error does not fall"));
-  EXPECT_THAT(result_->out, HasSubstr("order 1.0"));
-  EXPECT_THAT(result_->out, HasSubstr(" ± "));
+  const study::CsvTable t = study::CsvTable::read(out("compare.csv"));
+  auto one = [&](const std::string& scheme) { return t.where("scheme", scheme); };
+  // BAOAB: second order; the Lie splitting B A O: first order; each with a standard error.
+  EXPECT_NEAR(one("BAOAB").numbers("order").at(0), 2.0, 0.05);
+  EXPECT_NEAR(one("B A O").numbers("order").at(0), 1.0, 0.15);
+  EXPECT_GT(one("B A O").numbers("order_se").at(0), 0.0);
+  EXPECT_THAT(one("B A O").cell(0, "order_verdict"), ::testing::StartsWith("order "));
+  EXPECT_THAT(one("B A O").cell(0, "order_verdict"), HasSubstr(" ± "));
+  // seed: 1.5 h of kick per step, so its error against the unscaled Hamiltonian model does not
+  // fall; no slope is reported as an order.
+  EXPECT_THAT(one("seed").cell(0, "order_verdict"), HasSubstr("inconsistent: error does not fall"));
+  EXPECT_THAT(result_->out, HasSubstr("inconsistent: error does not fall"));
   // BAOAB evaluates the force once per step (its last kick's values are the next step's first).
-  EXPECT_THAT(row_of(out("compare.csv"), "BAOAB"), HasSubstr(",1,0,"));
+  EXPECT_EQ(one("BAOAB").numbers("force_evals_per_step").at(0), 1.0);
+  // The sampling intervals contain their means and the exact <x^2> is the configured one.
+  const double lo = one("BAOAB").numbers("x2_bias_lo").at(0), hi = one("BAOAB").numbers("x2_bias_hi").at(0);
+  EXPECT_LT(lo, hi);
+  EXPECT_EQ(one("BAOAB").numbers("x2_exact").at(0), 1.0);
 }
 
 TEST(CompareRun, UnstableStepIsReportedAsUnstable) {
