@@ -97,8 +97,10 @@ void print_table(const std::vector<SchemeComparison>& rows, const CompareSetting
   };
   for (const SchemeComparison& r : rows) {
     std::string halvings;
-    for (std::size_t j = 1; j < r.strong.halving.size(); ++j)
-      halvings += (j > 1 ? " " : "") + format_significant(r.strong.halving[j], 3);
+    for (std::size_t j = 1; j < r.strong.halving.size(); ++j) {
+      if (j > 1) halvings += ' ';
+      halvings += format_significant(r.strong.halving[j], 3);
+    }
     const bool fit = r.strong.consistent;
     cells.push_back({r.scheme.label, r.strong.verdict,
                      std::isnan(r.strong.window_h_max) ? "-"
