@@ -19,4 +19,4 @@ foreach(src ${CWM_STUDIES})
 endforeach()
 set(CWM_STUDY_TARGETS ${CWM_STUDY_TARGETS} PARENT_SCOPE)
 # `cwm compare` (lib/cli/cmd_compare.cpp) measures with the studies' own functions.
-target_link_libraries(cwm PRIVATE cwm_study_common)
+target_link_libraries(cwm-full PRIVATE cwm_study_common)  # a solver command: in cwm-full only (lib/CMakeLists.txt)
