@@ -13,6 +13,10 @@ endif()
 # reproducible bit for bit on one ISA level, so the level is fixed rather than "native".
 option(CWM_X86_64_V3 "Compile for x86-64-v3 (AVX2, FMA)" ON)
 option(CWM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# libFuzzer targets of the parsers (tests/fuzz/): clang only, in a build dir of their own
+# (scripts/fuzz.sh). Every library is then built with coverage instrumentation, and only the
+# libraries and the fuzz targets are configured.
+option(CWM_FUZZ "Build the libFuzzer targets (tests/fuzz; clang, with CWM_SANITIZE)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 # No errno from the math functions and no trapping floating-point exceptions (nothing here reads
@@ -49,6 +53,12 @@ if(CWM_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
   add_compile_definitions(CWM_SANITIZED=1)
 endif()
+if(CWM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CWM_FUZZ needs clang (libFuzzer): CXX=clang++-14 cmake ... -DCWM_FUZZ=ON")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -71,6 +81,10 @@ include(cmake/cwm_helpers.cmake)
 
 add_subdirectory(lib)
 add_subdirectory(integrators)
+if(CWM_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 # The Python module `cwm` (pybind11, numpy): ON when Debian's pybind11-dev is installed. It is
 # built for Debian's interpreter (/usr/bin/python3, with python3-numpy and python3-pytest) even
 # when another python3 comes first on PATH; pybind11 finds it through CMake's FindPython.

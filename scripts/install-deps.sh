@@ -14,6 +14,10 @@
 #   libgtest-dev libgmock-dev      tests; libbenchmark-dev: benchmarks
 #   pybind11-dev python3-numpy python3-pytest   the Python module `cwm` (lib/python) and its tests,
 #                                  for Debian's /usr/bin/python3
+#   clang-14 libclang-rt-14-dev    scripts/fuzz.sh: the libFuzzer targets (tests/fuzz) with ASan and UBSan.
+#                                  -fsanitize=fuzzer links libclang_rt.fuzzer from libclang-rt-14-dev (which
+#                                  clang-14 only recommends), as do the sanitizers; libfuzzer-14-dev (the
+#                                  standalone libFuzzer.a) is not needed
 #   numdiff                        scripts/check-results.sh: a re-run's CSVs against the committed ones, within tolerances
 #   texlive-* latexmk              the paper (pdflatex; bibtex and natbib come with these)
 set -euo pipefail
@@ -23,6 +27,7 @@ PKGS=(build-essential cmake ninja-build git pkg-config
       libeigen3-dev libceres-dev libsundials-dev libboost-dev libboost-iostreams-dev
       libgnuplot-iostream-dev gnuplot-nox nlohmann-json3-dev libcli11-dev librandom123-dev
       libgtest-dev libgmock-dev libbenchmark-dev numdiff
+      clang-14 libclang-rt-14-dev
       pybind11-dev python3-dev python3-numpy python3-pytest)
 if [ "${CWM_WITH_PAPER:-1}" = "1" ]; then
   PKGS+=(texlive-latex-recommended texlive-latex-extra texlive-science texlive-fonts-recommended latexmk)
