@@ -3,7 +3,7 @@
 # and runs each of them for SECONDS (default 10; the README's test command runs this default,
 # about a minute in all). Usage: scripts/fuzz.sh [SECONDS]
 #   CWM_FUZZ_BUILD_DIR  the build dir (default build-fuzz)
-#   CWM_FUZZ_RUNS       run each target for this many executions instead (no time limit)
+#   CWM_FUZZ_RUNS       stop each target after this many executions (or SECONDS, whichever comes first)
 #   CWM_FUZZ_TARGETS    a subset, e.g. "scheme field_spec" (default: all six)
 # The corpora grow in $BUILD/fuzz/corpus/<target> from run to run, seeded by scripts/fuzz-seeds.py
 # and by the regression inputs. An input that crashes, leaks, trips a sanitizer or runs longer than
@@ -35,7 +35,7 @@ for t in $TARGETS; do
   corpus=$WORK/corpus/$t artifacts=$WORK/artifacts/$t regress=tests/fuzz/regressions/$t
   mkdir -p "$corpus" "$artifacts" "$regress"
   limits=(-max_total_time="$SECONDS_PER_TARGET")
-  if [ -n "${CWM_FUZZ_RUNS:-}" ]; then limits=(-runs="$CWM_FUZZ_RUNS"); fi
+  if [ -n "${CWM_FUZZ_RUNS:-}" ]; then limits+=(-runs="$CWM_FUZZ_RUNS"); fi
   log=$WORK/$t.log
   start=$(date +%s)
   rc=0
