@@ -5,6 +5,7 @@
 // (fuzz_target.cpp); the ordinary suite feeds every input that ever failed to the same function
 // (fuzz_regressions_test.cpp). Header-only so that both build them from this one definition.
 #pragma once
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
