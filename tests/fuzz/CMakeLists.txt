@@ -5,7 +5,7 @@
 set(CWM_FUZZ_TARGETS safetensors model_config loss_config scheme field_spec model_inputs)
 foreach(t ${CWM_FUZZ_TARGETS})
   add_executable(fuzz_${t} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_target.cpp)
-  target_link_libraries(fuzz_${t} PRIVATE cwm_core cwm_integrators)
+  target_link_libraries(fuzz_${t} PRIVATE cwm_model)  # the parsers of every layer up to the model
   target_include_directories(fuzz_${t} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
   # The one entry this executable fuzzes: cwm::fuzz::<target>(data, size).
   target_compile_definitions(fuzz_${t} PRIVATE CWM_FUZZ_ENTRY=${t})
