@@ -56,7 +56,7 @@
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/fields/world_model_spec.hpp"
+#include "grad/world_model_spec.hpp"
 #include "integrators/fits/conservativity_defect.hpp"
 #include "integrators/fits/model_targets.hpp"
 #include "random/noise.hpp"

@@ -219,7 +219,7 @@ inline int default_curl_planes(int dim) { return std::min(3, dim / 2); }
 template <class T>
 std::unique_ptr<ConstantCurlField<T>> make_multiplane_curl(int dim, double s = 1.0, int planes = -1) {
   if (planes < 0) planes = default_curl_planes(dim);
-  if (planes < 1 || 2 * planes > dim)
+  if (planes < 1 || planes > dim / 2)  // not 2 * planes > dim: that overflows for planes near INT_MAX
     throw InputError("multiplane-curl: planes=" + std::to_string(planes) + " needs 1 <= planes <= D/2 = " +
                      std::to_string(dim / 2));
   std::vector<CurlPlane> pl;

@@ -143,7 +143,9 @@ std::string weight_text(double f) {
     if (f == std::round(f) && f < 1e6) return std::to_string(static_cast<long long>(f));
     for (int q = 2; q <= 64; ++q) {
       const double p = std::round(f * q);
-      if (p >= 1 && p / q == f) {
+      // p < 2^53: an integer the cast to long long below represents exactly (a weight such as
+      // 1e300 is written as *1e300 instead; the cast of a larger p would be undefined).
+      if (p >= 1 && p < 9007199254740992.0 && p / q == f) {
         // q is the smallest denominator that works, so p/q is in lowest terms. (Strings are
         // appended rather than built by "literal" + string: GCC 12 -Wrestrict false positive.)
         std::string out = p == 1 ? std::string() : std::to_string(static_cast<long long>(p));

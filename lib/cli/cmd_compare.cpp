@@ -27,7 +27,7 @@
 #include "common/output_dir.hpp"
 #include "common/scheme_comparison.hpp"
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/fields/world_model_spec.hpp"
+#include "grad/world_model_spec.hpp"
 #include "integrators/substeps/variant_names.hpp"
 
 namespace cwm::cli {

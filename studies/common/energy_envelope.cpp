@@ -7,8 +7,8 @@
 #include <set>
 
 #include "common/fit.hpp"
-#include "integrators/integrate.hpp"
-#include "integrators/noise.hpp"
+#include "integrators/schemes/integrate.hpp"
+#include "random/noise.hpp"
 
 namespace cwm::study {
 

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "common/start_states.hpp"
-#include "integrators/stepper.hpp"
+#include "integrators/schemes/stepper.hpp"
 
 namespace cwm::study {
 

@@ -4,8 +4,8 @@
 #include <cmath>
 
 #include "integrators/fields/analytic.hpp"
-#include "integrators/integrate.hpp"
-#include "integrators/noise.hpp"
+#include "integrators/schemes/integrate.hpp"
+#include "random/noise.hpp"
 
 namespace cwm::study {
 

@@ -8,7 +8,7 @@
 #pragma once
 #include <cstdint>
 
-#include "integrators/stepper.hpp"
+#include "integrators/schemes/stepper.hpp"
 
 namespace cwm::study {
 

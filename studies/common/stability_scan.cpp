@@ -7,8 +7,8 @@
 #include "common/energy_envelope.hpp"
 #include "geometry/poincare.hpp"
 #include "integrators/fields/analytic.hpp"
-#include "integrators/integrate.hpp"
-#include "integrators/noise.hpp"
+#include "integrators/schemes/integrate.hpp"
+#include "random/noise.hpp"
 
 namespace cwm::study {
 

@@ -6,8 +6,8 @@
 
 #include "common/cpu_clock.hpp"
 #include "common/csv.hpp"
-#include "integrators/integrate.hpp"
-#include "integrators/noise.hpp"
+#include "integrators/schemes/integrate.hpp"
+#include "random/noise.hpp"
 #include "integrators/reference/solvers.hpp"
 
 namespace cwm::study {

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "grad/exact_force.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "model/model_io.hpp"
 
 namespace {

@@ -18,7 +18,7 @@
 
 #include "core/types.hpp"
 #include "integrators/fields/field_spec.hpp"
-#include "integrators/noise.hpp"
+#include "random/noise.hpp"
 #include "integrators/schemes/scheme.hpp"
 #include "io/safetensors.hpp"
 #include "losses/loss_config.hpp"
