@@ -939,7 +939,7 @@ int main(int argc, char** argv) {
       const std::string& key = cfg.fields[f].key;
       const fs::path wp = out.path("work_precision.csv");
       Figure fig;
-      fig.title = cfg.fields[f].world_model ? "work-precision; " + wm_conditions(cfg, cfg.fields[f].model)
+      fig.title = cfg.fields[f].world_model ? "work-precision; " + wm_conditions(cfg, cfg.fields[f].model, beta_multipliers[f])
                                             : "work-precision: presets on " + fields[f]->name() + ", T_c = 0";
       fig.x = {"error max_b |z_h(t_end) - z_ref(t_end)| against the system each converges to", "dimensionless", true, {}, {}};
       fig.y = {"field evaluations per trajectory", "", true, {}, {}};

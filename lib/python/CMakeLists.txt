@@ -5,7 +5,7 @@
 # The interpreter is chosen in the top-level CMakeLists.txt (Debian's /usr/bin/python3).
 find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
 
-set_target_properties(cwm_core cwm_integrators cwm_reference cwm_model cwm_fits PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(cwm_core cwm_integrators cwm_model cwm_runs cwm_reference cwm_fits PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # NO_EXTRAS: no link-time optimisation (the static libraries are not LTO objects) and no strip.
 pybind11_add_module(cwm_python NO_EXTRAS module.cpp numpy_tensors.cpp simulation_bindings.cpp)
 set_target_properties(cwm_python PROPERTIES OUTPUT_NAME cwm LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
