@@ -24,7 +24,10 @@ std::map<std::string, std::string> files_of(const fs::path& dir) {
 TEST(StudyKill, EveryResultFileIsTheCompleteOldOrNewOne) {
   testing::ScratchDir scratch;
   const fs::path old_dir = scratch.path() / "old", new_dir = scratch.path() / "new", out = scratch.path() / "out";
-  const std::string study = "'" + testing::study_executable("laplacian").string() + "' --quick --threads 1 ";
+  // Appended, not "literal" + string: GCC 12's -Wrestrict false positive on that form.
+  std::string study(1, '\'');
+  study += testing::study_executable("laplacian").string();
+  study += "' --quick --threads 1 ";
   ASSERT_GT(cwm::test::seconds_to_run(study + "--seed 1 --out-dir '" + old_dir.string() + "'"), 0);
   const double seconds = cwm::test::seconds_to_run(study + "--seed 2 --out-dir '" + new_dir.string() + "'");
   ASSERT_GT(seconds, 0);
