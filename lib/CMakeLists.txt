@@ -30,7 +30,12 @@ target_link_libraries(cwm_runs PUBLIC cwm_model)
 
 # Every library layer, for what may use all of them (tests, studies, the Python module).
 add_library(cwm_all_layers INTERFACE)
-target_link_libraries(cwm_all_layers INTERFACE cwm_fits cwm_runs cwm_reference cwm_model)
+# cwm_model first: the link line then meets the project's own (x86-64-v3) instantiations of Eigen
+# templates, e.g. lib/data/teacher.cpp's JacobiSVD<Mat<double>>, before the SSE2-built ones inside
+# the static libceres.a that cwm_fits brings; the first definition seen wins, and with Ceres' first
+# teacher_test, eval_log_test and the other training tests crashed in JacobiSVD (mixed 16/32-byte
+# alignment; integrators/fits/identification.cpp says which Ceres path the same clash rules out).
+target_link_libraries(cwm_all_layers INTERFACE cwm_model cwm_runs cwm_reference cwm_fits)
 
 # The command-line oracle is two executables with one command line. `cwm-full` has every
 # subcommand. `cwm` has those that need neither Ceres nor SUNDIALS (rollout, loss, check, info,
