@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <unistd.h>
 
 #include "common/csv.hpp"
 #include "support/run.hpp"
@@ -35,7 +36,9 @@ class Compare : public ::testing::Test {
   // One quick run shared by the tests that read its output: BAOAB, the Lie splitting "B A O"
   // and the seed step on the harmonic field; sampling at h = 0.5 (stable for all three).
   static void SetUpTestSuite() {
-    scratch_ = new Scratch("cli_compare");
+    // One folder per process: ctest runs each test of this suite as its own process, in
+    // parallel, and each runs this set-up.
+    scratch_ = new Scratch("cli_compare_" + std::to_string(::getpid()));
     result_ = new test::RunResult(run_cwm("compare BAOAB 'B A O' seed --field harmonic:omega=2 --quick --h 0.5 --out-dir " +
                                               (scratch_->dir / "out").string(),
                                           scratch_->dir));
