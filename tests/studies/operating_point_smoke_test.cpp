@@ -127,19 +127,8 @@ TEST(OperatingPointSmoke, SquashingTableSplitsTheKickAndTheDriftSquashing) {
 
 // Bad input: one line on stderr naming the problem, a nonzero exit, and nothing written.
 TEST(OperatingPointSmoke, BadInputGetsOneLineAndNoOutput) {
-  ScratchDir scratch;
-  struct Case {
-    std::string args, mentions;
-  };
-  for (const Case& c : {Case{"--models no-such-model", "no-such-model"}, Case{"--batch 0", "batch"},
-                        Case{"--rtol -1", "rtol"}}) {
-    const fs::path out = scratch.path() / "out", log = scratch.path() / "bad";
-    EXPECT_NE(run_study("operating_point", "--quick " + c.args + " --out-dir '" + out.string() + "'", log), 0) << c.args;
-    const std::string err = slurp(log.string() + ".err");
-    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << c.args << ": " << err;
-    EXPECT_NE(err.find(c.mentions), std::string::npos) << c.args << ": " << err;
-    EXPECT_TRUE(!fs::exists(out) || fs::is_empty(out)) << c.args << ": output written";
-  }
+  testing::expect_bad_options_refused(
+      "operating_point", {{"--models no-such-model", "no-such-model"}, {"--batch 0", "batch"}, {"--rtol -1", "rtol"}});
 }
 
 }  // namespace

@@ -72,19 +72,8 @@ TEST(RiskMetricSmoke, QuickRunOnEveryModelIsConsistentAndThreadIndependent) {
 
 // Bad input: one line on stderr naming the problem, a nonzero exit, and nothing written.
 TEST(RiskMetricSmoke, BadInputGetsOneLineAndNoOutput) {
-  ScratchDir scratch;
-  struct Case {
-    std::string args, mentions;
-  };
-  for (const Case& c : {Case{"--models no-such-model", "no-such-model"}, Case{"--points 0", "points"},
-                        Case{"--traj-steps -3", "traj-steps"}}) {
-    const fs::path out = scratch.path() / "out", log = scratch.path() / "bad";
-    EXPECT_NE(run_study("risk_metric", "--quick " + c.args + " --out-dir '" + out.string() + "'", log), 0) << c.args;
-    const std::string err = slurp(log.string() + ".err");
-    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << c.args << ": " << err;
-    EXPECT_NE(err.find(c.mentions), std::string::npos) << c.args << ": " << err;
-    EXPECT_TRUE(!fs::exists(out) || fs::is_empty(out)) << c.args << ": output written";
-  }
+  testing::expect_bad_options_refused(
+      "risk_metric", {{"--models no-such-model", "no-such-model"}, {"--points 0", "points"}, {"--traj-steps -3", "traj-steps"}});
 }
 
 }  // namespace

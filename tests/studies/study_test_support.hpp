@@ -5,12 +5,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace cwm::study::testing {
 
@@ -55,6 +57,25 @@ inline int run_study(const std::string& study, const std::string& args, const st
       << log.string() << ".err' </dev/null";
   const int status = std::system(cmd.str().c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// One bad option of a study: its arguments and a word the one-line message must mention.
+struct BadOption {
+  std::string args, mentions;
+};
+
+// Runs `<study> --quick <args>` for each bad option: a nonzero exit, exactly one line on stderr
+// that mentions the option, and nothing in the output folder.
+inline void expect_bad_options_refused(const std::string& study, const std::vector<BadOption>& cases) {
+  ScratchDir scratch;
+  for (const BadOption& c : cases) {
+    const std::filesystem::path out = scratch.path() / "out", log = scratch.path() / "bad";
+    EXPECT_NE(run_study(study, "--quick " + c.args + " --out-dir '" + out.string() + "'", log), 0) << c.args;
+    const std::string err = slurp(log.string() + ".err");
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << c.args << ": " << err;
+    EXPECT_NE(err.find(c.mentions), std::string::npos) << c.args << ": " << err;
+    EXPECT_TRUE(!std::filesystem::exists(out) || std::filesystem::is_empty(out)) << c.args << ": output written";
+  }
 }
 
 }  // namespace cwm::study::testing
