@@ -10,12 +10,19 @@
 //   delta = ||T - (tr T / D) I||_F / ||T||_F    (0: T isotropic; 1: T traceless),
 // the fraction of points where T has a negative eigenvalue (then "G = c T" is not a metric), and
 // the share ||f f^T||_F / ||T||_F of the rank-one force part.
-// R2 (base/adapted mix). A harmonic well on the ball (D = 3, no curl, so s = 1 + alpha_r |f|^2 is
-// known in closed form) sampled with BAOAB and the reference's (seed) drift at gamma > 0, T_c > 0
-// for several alpha_r (alpha_r = 0: the drift's own bias, the baseline): the sampled
-// <|z|^2> against the Gibbs laws of the base metric, exp(-Phi/T) lambda^D, and of the adapted one,
-// exp(-Phi/T) (lambda s)^D (quadrature in r), and the kinetic temperature measured with the base
-// lambda^-2 (what energy_var sees) and with the adapted lambda_r^-2.
+// R2 (base/adapted mix). The hyperbolic harmonic well Phi = 1/2 kappa rho^2 on the ball (D = 3, no
+// curl, so s = 1 + alpha_r |f|^2 = 1 + alpha_r kappa^2 rho^2 lambda^2 is known in closed form; a
+// harmonic well in z has no normalisable Gibbs law on the ball, common/hyperbolic_well.hpp)
+// sampled with BAOAB at gamma > 0, T_c > 0 for several alpha_r, with two
+// drifts: the reference's (seed) drift, which does not sample the base Gibbs law even at
+// alpha_r = 0 (it lacks the metric's geometric force: results/sampling, preset "seed"), and the
+// geodesic drift (BAOAB's own), which samples it to O(h^2) at alpha_r = 0 and under the risk metric
+// runs the exact flow of the frozen adapted metric (substeps/drift.hpp). So the geodesic rows
+// isolate what the metric mix does, and the seed rows show it on the reference's step. Compared:
+// the sampled <rho^2> (standard error over independent particles) against the Gibbs laws of the
+// base metric, exp(-Phi/T) lambda^D dz, and of the adapted one, exp(-Phi/T) (lambda s)^D dz
+// (quadrature in rho up to the projection radius), and the kinetic temperature measured with the
+// base lambda^-2 (what energy_var sees) and with the adapted lambda_r^-2.
 // R3 (s frozen at the start point). Along the reference step's trajectories of each model with
 // alpha_r set, the relative change |s(z_{n+1}) / s(z_n) - 1| of s over one step (the drift point
 // z' where the reference reuses s lies inside the step), and the median s itself.
@@ -31,6 +38,7 @@
 #include "common/csv.hpp"
 #include "common/figure.hpp"
 #include "common/fit.hpp"
+#include "common/hyperbolic_well.hpp"
 #include "common/model_outputs.hpp"
 #include "common/output_dir.hpp"
 #include "common/parallel.hpp"
@@ -39,6 +47,7 @@
 #include "common/start_states.hpp"
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
+#include "common/uncertainty.hpp"
 #include "integrators/fields/field_spec.hpp"
 #include "integrators/fits/ball_sampling.hpp"
 #include "integrators/fits/model_targets.hpp"
@@ -46,6 +55,7 @@
 #include "random/noise.hpp"
 #include "integrators/schemes/presets.hpp"
 #include "integrators/substeps/risk_metric.hpp"
+#include "integrators/substeps/variant_names.hpp"
 #include "model/model_io.hpp"
 #include "model/rollout.hpp"
 #include "train/quantile.hpp"
@@ -73,10 +83,11 @@ struct Config {
   double traj_r_min = 0.2, traj_r_max = 0.5, traj_speed = 0.2;
   // R2: harmonic well on the ball.
   int well_dim = 3;
-  double well_omega = 2.0, well_T = 0.2, well_gamma = 1.0, well_h = 0.01;
-  std::vector<double> well_alphas = {0.0, 0.3, 1.0, 3.0};
+  double well_kappa = 1.0, well_T = 0.2, well_gamma = 1.0, well_h = 0.05;
+  std::vector<double> well_alphas = {0.0, 0.1, 0.3, 1.0};
+  std::vector<std::string> well_drifts = {"seed", "geodesic"};
   int well_batch = 256;
-  long well_burn = 2000, well_steps = 20000;
+  long well_burn = 1000, well_steps = 20000;
 
   ConfigTable table() {
     return ConfigTable()
@@ -94,11 +105,12 @@ struct Config {
         .value("traj_r_max", traj_r_max)
         .value("traj_speed", traj_speed)
         .value("well_dim", well_dim)
-        .value("well_omega", well_omega)
+        .value("well_kappa", well_kappa)
         .value("well_T", well_T)
         .value("well_gamma", well_gamma)
         .value("well_h", well_h)
         .value("well_alphas", well_alphas)
+        .value("well_drifts", well_drifts)
         .value("well_batch", well_batch)
         .option("well_burn", well_burn, "R2: burn-in steps", CLI::NonNegativeNumber)
         .option("well_steps", well_steps, "R2: sampled steps", CLI::PositiveNumber);
@@ -193,57 +205,93 @@ FreezeStats freeze_error(const WorldModel<double>& base, double alpha, const Con
 // ---- R2: the harmonic well ----
 
 struct WellResult {
-  double r2_sampled = 0, r2_base = 0, r2_adapted = 0, kin_base = 0, kin_adapted = 0, s_mean = 0;
+  double rho2_sampled = 0, rho2_se = 0, rho2_base = 0, rho2_adapted = 0, kin_base = 0, kin_adapted = 0, s_mean = 0;
+  double clamped = 0;  // fraction of the samples at the projection radius
+  double k_eff = 0, k_eff_lo = 0, k_eff_hi = 0;  // effective_exponent of the sampled <rho^2> and of it -+ 2 se
   long samples = 0;
 };
 
-// <|z|^2> under the density r^(D-1) exp(-Phi(r)/T) lambda(r)^D s(r)^k on [0, 0.99) (k = 0: the
-// base metric's Gibbs law; k = D: the adapted metric's), by the midpoint rule.
-double gibbs_r2(const Config& cfg, double alpha, int k) {
-  const int D = cfg.well_dim, n = 200000;
-  const double R = geom::kProjectRadius, w2 = cfg.well_omega * cfg.well_omega;
+// s at geodesic radius rho: |f| = |grad Phi| = kappa rho lambda (coordinate norm), lambda = 2 cosh^2(rho/2).
+double well_scale(double kappa, double alpha, double rho) {
+  const double lam = 2 * std::pow(std::cosh(rho / 2), 2), f = kappa * rho * lam;
+  return 1 + alpha * f * f;
+}
+
+// <rho^2> under sinh^(D-1)(rho) exp(-kappa rho^2 / (2T)) s(rho)^k on [0, rho(0.99)] (k = 0: the base
+// metric's Gibbs law; k = D: the adapted metric's, (lambda s)^D dz), by the midpoint rule.
+double gibbs_rho2(const Config& cfg, double alpha, double k, int n = 200000) {
+  const int D = cfg.well_dim;
+  const double R = 2 * std::atanh(geom::kProjectRadius);
   double num = 0, den = 0;
   for (int i = 0; i < n; ++i) {
-    const double r = (i + 0.5) * R / n, lam = 2 / (1 - r * r), f = w2 * r, s = 1 + alpha * f * f;
-    const double w = std::pow(r, D - 1) * std::exp(-0.5 * w2 * r * r / cfg.well_T) * std::pow(lam, D) * std::pow(s, k);
-    num += w * r * r, den += w;
+    const double rho = (i + 0.5) * R / n;
+    const double w = std::pow(std::sinh(rho), D - 1) * std::exp(-0.5 * cfg.well_kappa * rho * rho / cfg.well_T) *
+                     std::pow(well_scale(cfg.well_kappa, alpha, rho), k);
+    num += w * rho * rho, den += w;
   }
   return num / den;
 }
 
-WellResult run_well(const Config& cfg, double alpha, std::uint64_t seed) {
+// The exponent k for which the law sinh^(D-1)(rho) exp(-Phi/T) s^k has the given <rho^2> (0: the
+// base law, D: the adapted one), by bisection on [-10 D, 10 D] (<rho^2> grows with k when alpha > 0);
+// NaN when alpha = 0 (s = 1: every k gives the same law) or the target is outside the bracket.
+double effective_exponent(const Config& cfg, double alpha, double rho2) {
+  const double lo0 = -10.0 * cfg.well_dim, hi0 = 10.0 * cfg.well_dim;
+  if (!(alpha > 0) || !std::isfinite(rho2)) return std::nan("");
+  auto f = [&](double k) { return gibbs_rho2(cfg, alpha, k, 20000) - rho2; };
+  double lo = lo0, hi = hi0;
+  if (f(lo) > 0 || f(hi) < 0) return std::nan("");
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (f(mid) < 0 ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+WellResult run_well(const Config& cfg, double alpha, DriftVariant drift, std::uint64_t seed) {
   const int D = cfg.well_dim;
   StepParams par;
   par.h = cfg.well_h, par.gamma = cfg.well_gamma, par.T_c = cfg.well_T, par.risk_metric_alpha = alpha;
   apply_variants(par, find_preset("BAOAB")->variants);
-  par.drift = DriftVariant::Seed;  // the reference's drift: the geodesic drift has no adapted form
+  par.drift = drift;
   Stepper<double> stepper(find_preset("BAOAB")->scheme(), par);
-  const auto field = fields::make_field<double>("harmonic:omega=" + fields::format_param(cfg.well_omega), D);
+  const HyperbolicWell<double> field(D, cfg.well_kappa);
   PhiloxNoise<double> noise(seed);
   Mat<double> z(cfg.well_batch, D), p(cfg.well_batch, D);
   noise.normal(z), noise.normal(p);
-  // Start near the base law's scale: |z| ~ sqrt(T) / omega, momenta N(0, T lambda^2).
+  // Start at the base law's scale: rho ~ sqrt(D T / kappa), momenta N(0, T lambda^2).
+  const double rho0 = std::sqrt(D * cfg.well_T / cfg.well_kappa), r0 = std::tanh(rho0 / 2);
   for (Index b = 0; b < z.rows(); ++b) {
-    z.row(b) *= 0.5 * std::sqrt(cfg.well_T) / cfg.well_omega / std::max(z.row(b).norm(), 1e-12) * std::sqrt(double(D));
-    p.row(b) *= std::sqrt(cfg.well_T) * 2 / (1 - z.row(b).squaredNorm());
+    z.row(b) *= r0 / std::max(z.row(b).norm(), 1e-12);
+    p.row(b) *= std::sqrt(cfg.well_T) * 2 / (1 - r0 * r0);
   }
   WellResult w;
-  const double w2 = cfg.well_omega * cfg.well_omega;
-  integrate(stepper, z, p, *field, noise, cfg.well_burn + cfg.well_steps, [&](const StepState<double>& st) {
+  std::vector<double> rho2_particle(size_t(z.rows()), 0.0);  // each particle's time average: independent
+  long clamped = 0;
+  integrate(stepper, z, p, field, noise, cfg.well_burn + cfg.well_steps, [&](const StepState<double>& st) {
     if (st.step <= cfg.well_burn) return;
     for (Index b = 0; b < z.rows(); ++b) {
-      const double r2 = z.row(b).squaredNorm(), g = std::pow((1 - r2) / 2, 2), s = 1 + alpha * w2 * w2 * r2;
-      w.r2_sampled += r2;
+      const double r2 = z.row(b).squaredNorm(), rho = 2 * std::atanh(std::sqrt(r2));
+      const double g = std::pow((1 - r2) / 2, 2), s = well_scale(cfg.well_kappa, alpha, rho);
+      rho2_particle[size_t(b)] += rho * rho;
       w.kin_base += g * p.row(b).squaredNorm() / D;
       w.kin_adapted += g / (s * s) * p.row(b).squaredNorm() / D;
       w.s_mean += s;
+      if (std::sqrt(r2) >= geom::kProjectRadius * (1 - 1e-12)) ++clamped;
       ++w.samples;
     }
   });
   const double n = double(w.samples);
-  w.r2_sampled /= n, w.kin_base /= n * cfg.well_T, w.kin_adapted /= n * cfg.well_T, w.s_mean /= n;
-  w.r2_base = gibbs_r2(cfg, alpha, 0);
-  w.r2_adapted = gibbs_r2(cfg, alpha, D);
+  for (double& v : rho2_particle) v /= double(cfg.well_steps);
+  const MeanInterval rho2 = replica_interval(rho2_particle);
+  w.rho2_sampled = rho2.mean, w.rho2_se = rho2.se;
+  w.kin_base /= n * cfg.well_T, w.kin_adapted /= n * cfg.well_T, w.s_mean /= n;
+  w.clamped = double(clamped) / n;
+  w.rho2_base = gibbs_rho2(cfg, alpha, 0);
+  w.rho2_adapted = gibbs_rho2(cfg, alpha, D);
+  w.k_eff = effective_exponent(cfg, alpha, w.rho2_sampled);
+  w.k_eff_lo = effective_exponent(cfg, alpha, w.rho2_sampled - 2 * w.rho2_se);
+  w.k_eff_hi = effective_exponent(cfg, alpha, w.rho2_sampled + 2 * w.rho2_se);
   return w;
 }
 
@@ -275,7 +323,7 @@ int main(int argc, char** argv) {
     std::vector<WorldModel<double>> wm;
     for (const StudyModel& m : models) wm.push_back(load_world_model(m.weights.string()));
 
-    Progress progress("risk_metric", nm * (2 + cfg.alphas.size()) + cfg.well_alphas.size());
+    Progress progress("risk_metric", nm * (2 + cfg.alphas.size()) + cfg.well_drifts.size() * cfg.well_alphas.size());
     // R1 and R4 per model at the headline alpha (T and delta do not depend on alpha, s does).
     std::vector<TensorAt> uniform(nm);
     std::vector<std::vector<TensorAt>> shells(nm);
@@ -295,10 +343,13 @@ int main(int argc, char** argv) {
       freeze[i] = freeze_error(wm[i / cfg.alphas.size()], cfg.alphas[i % cfg.alphas.size()], cfg, derive_seed(opt.seed, 3));
       progress.advance();
     });
-    // R2 per alpha.
-    std::vector<WellResult> well(cfg.well_alphas.size());
+    // R2 per drift and alpha (the same draws for every alpha and drift).
+    std::vector<DriftVariant> drifts;
+    for (const std::string& d : cfg.well_drifts) drifts.push_back(parse_drift_variant(d));
+    const size_t na = cfg.well_alphas.size();
+    std::vector<WellResult> well(drifts.size() * na);
     parallel_for(well.size(), opt.threads, [&](size_t i) {
-      well[i] = run_well(cfg, cfg.well_alphas[i], derive_seed(opt.seed, 4));
+      well[i] = run_well(cfg, cfg.well_alphas[i % na], drifts[i / na], derive_seed(opt.seed, 4));
       progress.advance();
     });
 
@@ -335,16 +386,28 @@ int main(int argc, char** argv) {
     }
     {
       CsvWriter csv(out.path("well.csv"), header,
-                    {"alpha", "samples", "r2_sampled", "r2_base_gibbs", "r2_adapted_gibbs", "kinetic_base_over_T",
-                     "kinetic_adapted_over_T", "s_mean"});
+                    {"drift", "alpha", "samples", "particles", "rho2_sampled", "rho2_se", "rho2_base_gibbs",
+                     "rho2_adapted_gibbs", "kinetic_base_over_T", "kinetic_adapted_over_T", "s_mean", "clamped_fraction", "k_eff",
+                     "k_eff_lo", "k_eff_hi"});
       for (size_t i = 0; i < well.size(); ++i) {
         const WellResult& w = well[i];
-        csv.row({cfg.well_alphas[i], w.samples, w.r2_sampled, w.r2_base, w.r2_adapted, w.kin_base, w.kin_adapted, w.s_mean});
-        const std::string a = "well_a" + alpha_key(cfg.well_alphas[i]);
-        const std::string at = " (harmonic well, alpha_r = " + fields::format_param(cfg.well_alphas[i]) + ")";
-        sum.add(a + "_r2_sampled", w.r2_sampled, "R2: sampled <|z|^2>" + at);
-        sum.add(a + "_r2_base", w.r2_base, "R2: <|z|^2> of the base metric's Gibbs law" + at);
-        sum.add(a + "_r2_adapted", w.r2_adapted, "R2: <|z|^2> of the adapted metric's Gibbs law" + at);
+        const std::string drift = to_string(drifts[i / na]);
+        const double alpha = cfg.well_alphas[i % na];
+        csv.row({drift, alpha, w.samples, cfg.well_batch, w.rho2_sampled, w.rho2_se, w.rho2_base, w.rho2_adapted,
+                 w.kin_base, w.kin_adapted, w.s_mean, w.clamped, w.k_eff, w.k_eff_lo, w.k_eff_hi});
+        const std::string a = "well_" + drift + "_a" + alpha_key(alpha);
+        const std::string at = " (harmonic well, " + drift + " drift, alpha_r = " + fields::format_param(alpha) + ")";
+        sum.add(a + "_rho2_sampled", w.rho2_sampled, "R2: sampled <rho^2> (digits its standard error supports)" + at,
+                supported_digits(w.rho2_sampled, w.rho2_se));
+        sum.add(a + "_rho2_se", w.rho2_se, "R2: standard error of the sampled <rho^2> over the particles" + at, 2);
+        sum.add(a + "_rho2_base", w.rho2_base, "R2: <rho^2> of the base metric's Gibbs law" + at);
+        sum.add(a + "_rho2_adapted", w.rho2_adapted, "R2: <rho^2> of the adapted metric's Gibbs law" + at);
+        sum.add(a + "_clamped", w.clamped, "R2: fraction of the samples at the projection radius" + at, 2);
+        if (alpha > 0) {
+          sum.add(a + "_k_eff", w.k_eff, "R2: k with <rho^2> of exp(-Phi/T) lambda^D s^k dz = the sampled one (0 base, D adapted)" + at, 2);
+          sum.add(a + "_k_eff_lo", w.k_eff_lo, "R2: k_eff of the sampled <rho^2> - 2 se" + at, 2);
+          sum.add(a + "_k_eff_hi", w.k_eff_hi, "R2: k_eff of the sampled <rho^2> + 2 se" + at, 2);
+        }
         sum.add(a + "_kinetic_base", w.kin_base, "R2: <lambda^-2 |p|^2> / (D T), base metric (what energy_var sees)" + at);
         sum.add(a + "_kinetic_adapted", w.kin_adapted, "R2: <lambda_r^-2 |p|^2> / (D T), adapted metric" + at);
         sum.add(a + "_s_mean", w.s_mean, "R2: mean s over the samples" + at);
@@ -352,7 +415,8 @@ int main(int argc, char** argv) {
       csv.close();
     }
     sum.add("well_t", cfg.well_T, "R2: temperature of the harmonic well", 2);
-    sum.add("well_omega", cfg.well_omega, "R2: omega of the harmonic well", 2);
+    sum.add("well_kappa", cfg.well_kappa, "R2: stiffness kappa of the hyperbolic well", 2);
+    sum.add("well_h", cfg.well_h, "R2: step size of the well's BAOAB runs", 2);
     sum.add("well_dim", cfg.well_dim, "R2: dimension of the harmonic well", 2);
     for (size_t k = 0; k < nm; ++k) {
       ModelSummary ms(sum, models[k]);

@@ -215,8 +215,14 @@ GeodesicRowMap<T> geodesic_row_map(const T& zz, const T& zp, const T& pp, const 
 // argument; tanh; the coefficients (detail::geodesic_row_map); the update z <- fz z + fp p,
 // p <- qz z + qp p per row. The argument and coefficient loops have no calls and vectorise. Every
 // row gets the same floating-point operations as a one-pass loop would give it.
+//
+// `scale` (per row, optional): the risk-adaptive metric's s, frozen over the drift (REFERENCE.md 8,
+// R3). The metric (lambda s)^2 with s constant is the base metric times s^2: same geodesics, and
+// the flow of 1/2 (lambda s)^-2 |p|^2 over tau is the base flow over tau / s^2 (Hamilton's
+// equations divided by s^2). This is cwm's extension, not a reference path: the reference runs the
+// risk metric on its own (seed) drift only. V_alg squashes the adapted velocity |p| / (lambda s)^2.
 template <class T>
-void drift_geodesic(Mat<T>& z, Mat<T>& p, double tau, double V_alg, Geometry g) {
+void drift_geodesic(Mat<T>& z, Mat<T>& p, double tau, double V_alg, Geometry g, const Vec<T>* scale = nullptr) {
   using std::sqrt;
   using std::tanh;
   const Index B = z.rows(), D = z.cols();
@@ -237,9 +243,17 @@ void drift_geodesic(Mat<T>& z, Mat<T>& p, double tau, double V_alg, Geometry g) 
     for (Index b = 0; b < B; ++b) {
       pn_[b] = sqrt(pp_[b]);
       const T lambda0 = T(2) / (T(1) - zz_[b]);
-      T speed = pn_[b] / lambda0;  // metric speed s = lambda |v|, v = lambda^-2 p
-      if (V_alg > 0) speed *= detail::squash_factor(T(speed / lambda0), V_alg);  // |v| = s / lambda
+      T speed = pn_[b] / lambda0;  // metric speed lambda |v|, v = lambda^-2 p
+      if (V_alg > 0) speed *= detail::squash_factor(T(speed / lambda0), V_alg);  // |v| = speed / lambda
       th_[b] = speed * T(tau) / T(2);
+    }
+  }
+  if (scale) {  // the flow over tau / s^2; the squash acts on the adapted velocity |v| / s^2
+    for (Index b = 0; b < B; ++b) {
+      const T lambda0 = T(2) / (T(1) - zz[b]), s2 = (*scale)(b) * (*scale)(b);
+      T speed = pn[b] / lambda0;
+      if (V_alg > 0) speed *= detail::squash_factor(T(speed / lambda0 / s2), V_alg);
+      th[b] = speed * T(tau) / (T(2) * s2);
     }
   }
   for (Index b = 0; b < B; ++b) th[b] = tanh(th[b]);
@@ -268,7 +282,7 @@ void drift_geodesic(Mat<T>& z, Mat<T>& p, double tau, double V_alg, Geometry g) 
 }
 
 // `scale` (per row, optional): the risk-adaptive metric's s (REFERENCE.md 8), so the velocity is
-// p / ((lambda s)^2 + eps); the geodesic drift, the exact flow of the base metric, has no such form.
+// p / ((lambda s)^2 + eps); the geodesic drift runs the exact flow of the frozen metric (lambda s)^2.
 template <class T>
 void drift(Mat<T>& z, Mat<T>& p, double tau, DriftVariant variant, double V_alg, Geometry g, const Vec<T>* scale = nullptr) {
   switch (variant) {
@@ -276,8 +290,7 @@ void drift(Mat<T>& z, Mat<T>& p, double tau, DriftVariant variant, double V_alg,
     case DriftVariant::Exp: return drift_exp(z, p, tau, V_alg, g, scale);
     case DriftVariant::Euclidean: return drift_euclidean(z, p, tau, V_alg, g, scale);
     case DriftVariant::Geodesic:
-      if (scale) throw std::invalid_argument("the risk-adaptive metric is not defined for the geodesic drift");
-      return drift_geodesic(z, p, tau, V_alg, g);
+      return drift_geodesic(z, p, tau, V_alg, g, scale);
   }
   throw std::invalid_argument("unknown drift variant");
 }

@@ -2,6 +2,7 @@
 #include "common/uncertainty.hpp"
 
 #include <boost/math/distributions/students_t.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -32,13 +33,27 @@ std::string format_significant(double value, int digits) {
   return buf;
 }
 
+namespace {
+// The decimal exponent of the error's last kept digit (format_with_error's rounding).
+int error_last_digit(double se) {
+  const int e = int(std::floor(std::log10(se)));
+  const double lead = se / std::pow(10.0, e);
+  return e - ((lead < 2.95) ? 1 : 0);  // 0.012 and 0.028 keep two digits, 0.04 one
+}
+}  // namespace
+
+int supported_digits(double value, double se, int fallback) {
+  if (!std::isfinite(value) || value == 0 || !(se > 0) || !std::isfinite(se)) return fallback;
+  const int ve = int(std::floor(std::log10(std::abs(value))));
+  return std::clamp(ve - error_last_digit(se) + 1, 1, 17);
+}
+
 std::string format_with_error(double value, double se, int fallback_digits) {
   if (!std::isfinite(value)) return format_significant(value, fallback_digits);
   if (!(se > 0) || !std::isfinite(se)) return format_significant(value, fallback_digits) + " (no error estimate)";
   const int e = int(std::floor(std::log10(se)));
-  const double lead = se / std::pow(10.0, e);
-  const int sig = lead < 2.95 ? 2 : 1;  // 0.012 and 0.028 keep two digits, 0.04 one
-  const int decimals = sig - 1 - e;
+  const int decimals = -error_last_digit(se);
+  const int sig = e + decimals + 1;  // the error's kept digits: 1 or 2
   char buf[96];
   if (decimals >= 0 && decimals <= 6) {
     std::snprintf(buf, sizeof buf, "%.*f ± %.*f", decimals, value, decimals, se);

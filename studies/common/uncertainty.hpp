@@ -21,6 +21,11 @@ MeanInterval replica_interval(const std::vector<double>& values, double level = 
 // estimate)".
 std::string format_with_error(double value, double se, int fallback_digits = 3);
 
+// The significant digits of `value` that its standard error supports, as format_with_error
+// rounds them (the summary's digits column): 0.6712 with se 0.0031 -> 3 ("0.671"). `fallback`
+// without a usable error; at least 1, at most 17.
+int supported_digits(double value, double se, int fallback = 3);
+
 // A value to `digits` significant digits ("1.23e-05", "0.0123"), "nan"/"inf" spelled out.
 std::string format_significant(double value, int digits = 3);
 

@@ -149,6 +149,35 @@ TEST(GeodesicDrift, SquashesTheSpeedAndIsStraightOnTheFlatMetric) {
   }
 }
 
+// Under the risk-adaptive metric the geodesic drift is the exact flow of the frozen metric
+// (lambda s)^2: per row, the base flow over tau / s^2, the adapted kinetic energy kept; s = 1 is the
+// unscaled drift bit for bit.
+TEST(GeodesicDrift, UnderTheRiskMetricIsTheBaseFlowOverTauOverSSquared) {
+  const Index B = 6, D = 3;
+  Mat<double> z0, p0;
+  random_state(B, D, 11, z0, p0);
+  Vec<double> s(B);
+  s << 1.0, 1.5, 2.0, 3.0, 1.1, 7.0;
+  const double tau = 0.3;
+  Mat<double> z = z0, p = p0;
+  drift_geodesic(z, p, tau, 0.0, kExact, &s);
+  for (Index b = 0; b < B; ++b) {
+    Mat<double> zb = z0.row(b), pb = p0.row(b);
+    drift_geodesic(zb, pb, tau / (s(b) * s(b)), 0.0, kExact);
+    EXPECT_LT((z.row(b) - zb).norm(), 1e-14) << b;
+    EXPECT_LT((p.row(b) - pb).norm(), 1e-13 * pb.norm()) << b;
+    EXPECT_NEAR(kinetic(z, p, b) / (s(b) * s(b)), kinetic(z0, p0, b) / (s(b) * s(b)), 1e-12 * kinetic(z0, p0, b)) << b;
+  }
+  const Vec<double> one = Vec<double>::Ones(B);
+  for (double V_alg : {0.0, 0.7}) {
+    Mat<double> za = z0, pa = p0, zu = z0, pu = p0;
+    drift(za, pa, tau, DriftVariant::Geodesic, V_alg, kExact, &one);
+    drift(zu, pu, tau, DriftVariant::Geodesic, V_alg, kExact);
+    EXPECT_EQ(za, zu) << V_alg;
+    EXPECT_EQ(pa, pu) << V_alg;
+  }
+}
+
 TEST(SeedDrift, IsTheReferenceFormula) {
   // REFERENCE.md 4 step 3 with the batch geometry of geometry/poincare.hpp.
   Mat<double> z0, p0;

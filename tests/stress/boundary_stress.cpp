@@ -150,7 +150,7 @@ void run_combo(const NamedModel& nm, const Combo& combo, Index B, Index H, std::
   } catch (const InputError& e) {  // a combination the rollout does not accept, refused by name
     if (t.rejected++ < 5) std::printf("not accepted  %s: %s\n", what.c_str(), e.what());
     return;
-  } catch (const std::invalid_argument& e) {  // e.g. the risk-adaptive metric with a geodesic drift
+  } catch (const std::invalid_argument& e) {  // e.g. the risk-adaptive metric on the flat metric
     if (t.rejected++ < 5) std::printf("not accepted  %s: %s\n", what.c_str(), e.what());
     return;
   }

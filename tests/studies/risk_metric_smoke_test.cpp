@@ -64,10 +64,16 @@ TEST(RiskMetricSmoke, QuickRunOnEveryModelIsConsistentAndThreadIndependent) {
     EXPECT_TRUE(std::isfinite(at("force_part_slope")) && std::isfinite(at("curl_part_slope"))) << m.name;
     EXPECT_TRUE(fs::exists(one / (model_name_of(m, "tensor_parts") + ".png"))) << m.name;
   }
-  // At alpha_r = 0, s = 1: both kinetic temperatures are the same number.
-  EXPECT_EQ(v.at("well_a0_kinetic_base"), v.at("well_a0_kinetic_adapted"));
-  EXPECT_EQ(v.at("well_a0_s_mean"), 1.0);
-  EXPECT_GT(v.at("well_a1_s_mean"), 1.0);
+  for (const std::string drift : {"seed", "geodesic"}) {
+    const std::string w = "well_" + drift + "_a";
+    // At alpha_r = 0, s = 1: both kinetic temperatures are the same number.
+    EXPECT_EQ(v.at(w + "0_kinetic_base"), v.at(w + "0_kinetic_adapted")) << drift;
+    EXPECT_EQ(v.at(w + "0_s_mean"), 1.0) << drift;
+    EXPECT_GT(v.at(w + "1_s_mean"), 1.0) << drift;
+    EXPECT_GT(v.at(w + "1_rho2_se"), 0.0) << drift;
+    // The adapted law weights the outer shells by s^D >= 1: it lies further out than the base law.
+    EXPECT_GT(v.at(w + "1_rho2_adapted"), v.at(w + "1_rho2_base")) << drift;
+  }
 }
 
 // Bad input: one line on stderr naming the problem, a nonzero exit, and nothing written.

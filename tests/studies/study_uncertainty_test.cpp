@@ -26,6 +26,14 @@ TEST(Uncertainty, ValuesAreGivenToTheDigitsTheirErrorSupports) {
   EXPECT_EQ(format_with_error(12346.0, 250.0), "12350 ± 250");
   EXPECT_EQ(format_with_error(2.0, std::nan("")), "2 (no error estimate)");
   EXPECT_EQ(format_with_error(1.5e-7, 2e-9), "1.500e-07 ± 2.0e-09");
+  // The digits column of a summary: as many significant digits as format_with_error prints.
+  EXPECT_EQ(supported_digits(1.99812, 0.0123), 4);
+  EXPECT_EQ(supported_digits(0.5, 0.07), 2);
+  EXPECT_EQ(supported_digits(12346.0, 250.0), 4);
+  EXPECT_EQ(supported_digits(1.5e-7, 2e-9), 4);
+  EXPECT_EQ(supported_digits(0.6712, 0.0031), 3);
+  EXPECT_EQ(supported_digits(2.0, std::nan(""), 5), 5);
+  EXPECT_EQ(supported_digits(0.1, 3.0), 1);  // an error larger than the value keeps one digit
 }
 
 TEST(WorkPrecision, CostAtErrorInterpolatesOnTheLogScales) {
