@@ -277,12 +277,35 @@ std::string shape_string(const std::vector<int64_t>& shape) {
 
 int64_t Tensor::numel() const { return checked_numel(shape, "tensor"); }
 
+void Tensor::copy_doubles_to(double* out) const {
+  check_consistent(*this, "copy_doubles_to");
+  switch (dtype) {
+    case DType::F64:
+      if (!bytes.empty()) std::memcpy(out, bytes.data(), bytes.size());
+      return;
+    case DType::F32:
+      for (size_t i = 0; i < bytes.size() / sizeof(float); ++i) {
+        float v;
+        std::memcpy(&v, bytes.data() + i * sizeof(float), sizeof(float));
+        out[i] = static_cast<double>(v);
+      }
+      return;
+    default: {
+      const std::vector<double> v = to_doubles();
+      std::copy(v.begin(), v.end(), out);
+    }
+  }
+}
+
 std::vector<double> Tensor::to_doubles() const {
   check_consistent(*this, "to_doubles");
   std::vector<double> out;
   switch (dtype) {
-    case DType::F64: append_values<double>(out, bytes); break;
-    case DType::F32: append_values<float>(out, bytes); break;
+    case DType::F64:
+    case DType::F32:
+      out.resize(bytes.size() / dtype_size(dtype));
+      copy_doubles_to(out.data());
+      break;
     case DType::I64: append_values<int64_t>(out, bytes); break;
     case DType::U8: append_values<uint8_t>(out, bytes); break;
     case DType::BOOL:
@@ -488,12 +511,11 @@ Mat<double> as_matrix(const Tensor& t, const std::string& name, const std::vecto
                      shape_string(shape));
   if (t.dtype != DType::F64 && t.dtype != DType::F32)
     throw InputError("tensor " + quote(name) + " has dtype " + dtype_name(t.dtype) + ", expected F64 or F32");
-  const std::vector<double> v = t.to_doubles();
   const int64_t rows = shape.empty() ? 1 : shape[0];
   int64_t cols = 1;
   for (size_t i = 1; i < shape.size(); ++i) cols *= shape[i];
-  Mat<double> m(rows, cols);
-  std::copy(v.begin(), v.end(), m.data());
+  Mat<double> m(rows, cols);  // row-major: the tensor's element order
+  t.copy_doubles_to(m.data());
   return m;
 }
 

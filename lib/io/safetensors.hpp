@@ -27,6 +27,8 @@ struct Tensor {
   int64_t numel() const;
   // Values converted to double (any dtype) / int64 (integer and bool dtypes only).
   std::vector<double> to_doubles() const;
+  // The values as doubles into `out` (numel() of them): one pass, no temporary (F64: a memcpy).
+  void copy_doubles_to(double* out) const;
   std::vector<int64_t> to_int64() const;
 
   static Tensor from_doubles(DType dtype, std::vector<int64_t> shape, const std::vector<double>& v);

@@ -1,6 +1,7 @@
 #include "model/rollout_io.hpp"
 
 #include <cmath>
+#include <span>
 
 namespace cwm {
 namespace {
@@ -15,7 +16,7 @@ const io::Tensor& float_tensor(const io::File& f, const std::string& name, const
   return t;
 }
 
-void check_finite(const std::vector<double>& v, const std::string& name, const std::string& what) {
+void check_finite(std::span<const double> v, const std::string& name, const std::string& what) {
   for (size_t i = 0; i < v.size(); ++i)
     if (!std::isfinite(v[i])) throw InputError(what + ": " + name + " contains NaN or Inf (element " + std::to_string(i) + ")");
 }
@@ -42,11 +43,13 @@ RolloutInputs read_rollout_inputs(const io::File& f, const ModelConfig& c, const
 
   RolloutInputs in;
   in.B = B, in.H = ta.shape[1];
-  const auto vz = tz.to_doubles(), va = ta.to_doubles(), vr = tr.to_doubles();
-  check_finite(vz, "input.z0", what), check_finite(va, "input.actions", what), check_finite(vr, "input.rw0", what);
+  // One copy per input (into the matrix), checked there: a call's overhead is these copies.
   in.z0 = io::as_matrix(tz, "input.z0", tz.shape);
   in.actions = io::as_matrix(ta, "input.actions", ta.shape);
   in.rw0 = io::as_matrix(tr, "input.rw0", tr.shape);
+  auto values = [](const Mat<double>& m) { return std::span<const double>(m.data(), size_t(m.size())); };
+  check_finite(values(in.z0), "input.z0", what), check_finite(values(in.actions), "input.actions", what);
+  check_finite(values(in.rw0), "input.rw0", what);
   for (Index b = 0; b < B; ++b) {
     const double r = in.z0.row(b).norm();
     if (!(r < 1.0)) throw InputError(what + ": input.z0 row " + std::to_string(b) + " has |z| = " + std::to_string(r) + " >= 1 (outside the ball)");
