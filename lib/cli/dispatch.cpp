@@ -14,6 +14,7 @@ namespace cwm::cli {
 bool runs_here(const CLI::App& app, int argc, char** argv) {
   if (argc < 2) return false;
   const std::string first = argv[1];
+  if (first == "--version") return true;
   for (const CLI::App* sub : app.get_subcommands({}))
     if (sub->check_name(first)) return true;
   return false;

@@ -8,8 +8,9 @@
 namespace cwm::cli {
 
 // True when this executable has the subcommand argv[1] names, so it parses the command line
-// itself; false for a subcommand it lacks, for no subcommand and for a top-level flag (--help
-// lists every subcommand, so only the full executable can print it).
+// itself, and for --version (the same text in both); false for a subcommand it lacks, for no
+// subcommand and for any other top-level flag (--help lists every subcommand, so only the full
+// executable can print it).
 bool runs_here(const CLI::App& app, int argc, char** argv);
 
 // Execs `full_name` from this executable's directory with argv unchanged. Returns only when the

@@ -14,6 +14,7 @@
 
 int main(int argc, char** argv) {
   cwm::tune_allocator_for_batches();
+  cwm::back_heap_with_huge_pages(std::size_t(32) << 20);
   CLI::App app{"cwm: the covariant geometric world model toolkit"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Expand all help");
