@@ -97,15 +97,9 @@ WorldModelParams<double> params_from_state_dict(const io::File& f, const ModelCo
       problems.push_back(name + " must be F64 or F32, got " + io::dtype_name(t.dtype));
       return;
     }
-    const auto v = t.to_doubles();
     m.resize(rows, cols);
-    for (Index i = 0; i < m.size(); ++i) {
-      m.data()[i] = v[i];
-      if (!std::isfinite(v[i])) {
-        problems.push_back(name + " contains NaN or Inf");
-        return;
-      }
-    }
+    t.copy_doubles_to(m.data());  // one copy: loading the weights is most of a small rollout's process
+    if (!m.allFinite()) problems.push_back(name + " contains NaN or Inf");
   });
   for (const auto& [name, t] : f.tensors)
     if (!expected.count(name)) problems.push_back("unexpected " + name);
