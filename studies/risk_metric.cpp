@@ -396,7 +396,7 @@ int main(int argc, char** argv) {
         csv.row({drift, alpha, w.samples, cfg.well_batch, w.rho2_sampled, w.rho2_se, w.rho2_base, w.rho2_adapted,
                  w.kin_base, w.kin_adapted, w.s_mean, w.clamped, w.k_eff, w.k_eff_lo, w.k_eff_hi});
         const std::string a = "well_" + drift + "_a" + alpha_key(alpha);
-        const std::string at = " (harmonic well, " + drift + " drift, alpha_r = " + fields::format_param(alpha) + ")";
+        const std::string at = " (hyperbolic well, " + drift + " drift, alpha_r = " + fields::format_param(alpha) + ")";
         sum.add(a + "_rho2_sampled", w.rho2_sampled, "R2: sampled <rho^2> (digits its standard error supports)" + at,
                 supported_digits(w.rho2_sampled, w.rho2_se));
         sum.add(a + "_rho2_se", w.rho2_se, "R2: standard error of the sampled <rho^2> over the particles" + at, 2);
