@@ -69,6 +69,17 @@ find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS iostreams)
 find_package(SUNDIALS REQUIRED)
+# Open MPI (Debian's libopenmpi-dev) through CMake's FindMPI, C API only: with it the studies,
+# `cwm compare` and training distribute their items over MPI ranks (lib/distributed); without it
+# the same interface has one rank, and everything builds and runs as a single process. The
+# project is C++ only, so FindMPI's CXX component is asked for with the (deprecated) C++ bindings
+# skipped: MPI::MPI_CXX is then the C API, called from C++.
+set(MPI_CXX_SKIP_MPICXX TRUE)
+find_package(MPI COMPONENTS CXX QUIET)
+option(CWM_MPI "Distribute over MPI ranks (Open MPI; lib/distributed)" ${MPI_CXX_FOUND})
+if(CWM_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "CWM_MPI=ON but no MPI C library was found (apt-get install libopenmpi-dev openmpi-bin)")
+endif()
 
 # Random123 is header-only; Debian ships it without a CMake package.
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)

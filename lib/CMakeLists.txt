@@ -6,12 +6,22 @@
 #              gradients, losses, data, training, the oracle check (lib/nn ... lib/check).
 # The integrators' layers (cwm_integrators, cwm_reference, cwm_fits) are in integrators/.
 cwm_layer_sources(core CWM_CORE_SOURCES)
+# lib/distributed has one communicator per build: MPI_COMM_WORLD's, or the single rank's.
+if(CWM_MPI)
+  list(FILTER CWM_CORE_SOURCES EXCLUDE REGEX "/distributed/communicator_single\\.cpp$")
+else()
+  list(FILTER CWM_CORE_SOURCES EXCLUDE REGEX "/distributed/communicator_mpi\\.cpp$")
+endif()
 add_library(cwm_core STATIC ${CWM_CORE_SOURCES})
 target_include_directories(cwm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                            $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> ${RANDOM123_INCLUDE_DIR})
 target_link_libraries(cwm_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
 # Random123 headers trip -Wpedantic; they are a system dependency.
 target_compile_definitions(cwm_core PUBLIC EIGEN_DONT_PARALLELIZE)
+if(CWM_MPI)
+  target_link_libraries(cwm_core PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(cwm_core PUBLIC CWM_WITH_MPI=1)
+endif()
 # The shipped model's path (io/shipped_model.cpp) is inside the source tree.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/io/shipped_model.cpp PROPERTIES
                             COMPILE_DEFINITIONS CWM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -55,8 +65,9 @@ add_executable(cwm ${CWM_CLI_LIGHT_SOURCES})
 target_link_libraries(cwm PRIVATE cwm_runs CLI11::CLI11)
 target_link_options(cwm PRIVATE LINKER:--as-needed)
 # Static (Debian ships libc.a, libm.a and libstdc++.a): the dynamic loader then maps and relocates
-# nothing at exec. Not with the sanitizers, whose runtimes are shared libraries.
-if(NOT CWM_SANITIZE)
+# nothing at exec. Not with the sanitizers, whose runtimes are shared libraries, nor with MPI,
+# which Debian ships as shared libraries only.
+if(NOT CWM_SANITIZE AND NOT CWM_MPI)
   target_link_options(cwm PRIVATE -static)
 endif()
 target_compile_definitions(cwm PRIVATE CWM_FULL_EXECUTABLE="cwm-full")

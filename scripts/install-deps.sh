@@ -18,6 +18,7 @@
 #                                  -fsanitize=fuzzer links libclang_rt.fuzzer from libclang-rt-14-dev (which
 #                                  clang-14 only recommends), as do the sanitizers; libfuzzer-14-dev (the
 #                                  standalone libFuzzer.a) is not needed
+#   libopenmpi-dev openmpi-bin     Open MPI (-DCWM_MPI): studies, `cwm compare` and training over ranks (lib/distributed)
 #   numdiff                        scripts/check-results.sh: a re-run's CSVs against the committed ones, within tolerances
 #   texlive-* latexmk              the paper (pdflatex; bibtex and natbib come with these)
 set -euo pipefail
@@ -28,7 +29,8 @@ PKGS=(build-essential cmake ninja-build git pkg-config
       libgnuplot-iostream-dev gnuplot-nox nlohmann-json3-dev libcli11-dev librandom123-dev
       libgtest-dev libgmock-dev libbenchmark-dev numdiff
       clang-14 libclang-rt-14-dev
-      pybind11-dev python3-dev python3-numpy python3-pytest)
+      pybind11-dev python3-dev python3-numpy python3-pytest
+      libopenmpi-dev openmpi-bin)
 if [ "${CWM_WITH_PAPER:-1}" = "1" ]; then
   PKGS+=(texlive-latex-recommended texlive-latex-extra texlive-science texlive-fonts-recommended latexmk)
 fi
