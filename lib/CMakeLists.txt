@@ -19,8 +19,8 @@ target_link_libraries(cwm_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
 # Random123 headers trip -Wpedantic; they are a system dependency.
 target_compile_definitions(cwm_core PUBLIC EIGEN_DONT_PARALLELIZE)
 if(CWM_MPI)
-  target_link_libraries(cwm_core PUBLIC MPI::MPI_CXX)
-  target_compile_definitions(cwm_core PUBLIC CWM_WITH_MPI=1)
+  # PRIVATE: only communicator_mpi.cpp sees mpi.h; users of cwm_core link libmpi through it.
+  target_link_libraries(cwm_core PRIVATE MPI::MPI_CXX)
 endif()
 # The shipped model's path (io/shipped_model.cpp) is inside the source tree.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/io/shipped_model.cpp PROPERTIES

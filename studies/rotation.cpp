@@ -27,6 +27,7 @@
 #include "common/model_outputs.hpp"
 #include "common/figure.hpp"
 #include "common/output_dir.hpp"
+#include "common/distributed_for.hpp"
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
 #include "common/provenance.hpp"
@@ -123,6 +124,7 @@ struct SyntheticCell {  // one (D, field, |T|, variant) over all samples
 // Every variant at every |T| for one (D, field, sample): norm and flow errors.
 struct SampleErrors {
   std::vector<double> norm, flow;  // [t * variants + v]
+  CWM_CODEC_FIELDS(norm, flow)
 };
 
 SampleErrors synthetic_sample(FieldKind kind, int D, std::uint64_t seed, const std::vector<double>& grid) {
@@ -254,6 +256,7 @@ Figure flow_error_figure(const fs::path& csv, int D) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const RankSession ranks(argc, argv);
   Config cfg;
   const ConfigTable table = cfg.table();
   const StudyOptions opt = parse_cli(
@@ -293,11 +296,14 @@ int main(int argc, char** argv) {
 
     // Part 1: every sample on its own seed; aggregated after the parallel loop, in a fixed order.
     std::vector<SampleErrors> samples(n_items);
-    parallel_for(n_items, opt.threads, [&](size_t i) {
-      const size_t k = (i / cfg.samples) % kinds.size(), d = i / (cfg.samples * kinds.size());
-      samples[i] = synthetic_sample(kinds[k], cfg.dims[d], derive_seed(opt.seed, i), grid);
-      progress.advance();
-    });
+    distributed_for(
+        n_items, opt.threads,
+        [&](size_t i) {
+          const size_t k = (i / cfg.samples) % kinds.size(), d = i / (cfg.samples * kinds.size());
+          samples[i] = synthetic_sample(kinds[k], cfg.dims[d], derive_seed(opt.seed, i), grid);
+          progress.advance();
+        },
+        [&](size_t i) { return std::tie(samples[i]); });
 
     const size_t nv = kVariants.size();
     CsvWriter syn(out.path("synthetic.csv"), header,
@@ -375,15 +381,18 @@ int main(int argc, char** argv) {
                                                    cfg.model_radius, derive_seed(opt.seed, 1u << 20));
     const std::uint64_t noise_seed = derive_seed(opt.seed, (1u << 20) + 1);
     std::vector<std::vector<RotationEvent>> runs(nmod * n_model);  // [model * n_model + i]
-    parallel_for(nmod * n_model, opt.threads, [&](size_t j) {
-      const WorldModel<double>& model = wms[j / n_model];
-      const size_t i = j % n_model;
-      StepParams par = reference_step_params(model);
-      par.beta_curl *= cfg.beta_scales[i / nv];
-      par.rotation = kVariants[i % nv];
-      runs[j] = recorded_rollout(model, in, par, noise_seed);
-      progress.advance();
-    });
+    distributed_for(
+        nmod * n_model, opt.threads,
+        [&](size_t j) {
+          const WorldModel<double>& model = wms[j / n_model];
+          const size_t i = j % n_model;
+          StepParams par = reference_step_params(model);
+          par.beta_curl *= cfg.beta_scales[i / nv];
+          par.rotation = kVariants[i % nv];
+          runs[j] = recorded_rollout(model, in, par, noise_seed);
+          progress.advance();
+        },
+        [&](size_t j) { return std::tie(runs[j]); });
 
     CsvWriter ev(out.path("model_events.csv"), header,
                  {"model", "beta_curl", "beta_scale", "variant", "t", "substep", "sample", "T_norm", "norm_error"});

@@ -36,11 +36,13 @@
 #include "common/figure.hpp"
 #include "common/flat_oscillator.hpp"
 #include "common/output_dir.hpp"
+#include "common/distributed_for.hpp"
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
 #include "common/provenance.hpp"
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
+#include "common/uncertainty.hpp"
 #include "integrators/fields/analytic.hpp"
 #include "random/noise.hpp"
 #include "integrators/schemes/presets.hpp"
@@ -218,7 +220,26 @@ struct Accum {
   std::vector<double> hist;      // ball: radius histogram (fractions)
   long samples = 0;
   long clamped = 0;              // ball: samples at the projection radius
+  CWM_CODEC_FIELDS(x2, p2, grad2, lap, hist, samples, clamped)
 };
+
+// The seed of replica `replica` of cell (part, scheme, dt): keyed by the replica's index only,
+// never by who computes it (thread or rank). Replicas below 256 keep the study's original
+// stream numbers (so the committed results stand); a budget (--particle-steps) may ask for more,
+// which draw from a second family of streams, one per cell, split by replica index.
+std::uint64_t replica_seed(std::uint64_t base, int part, size_t scheme, size_t dt, int replica) {
+  const std::uint64_t cell = (std::uint64_t(part) * 64 + scheme) * 16 + dt;
+  if (replica < 256) return derive_seed(base, cell * 256 + std::uint64_t(replica));
+  return derive_seed(derive_seed(base, ~cell), std::uint64_t(replica));
+}
+
+// The replicas a budget of `particle_steps` per cell buys at `per_replica` particle-steps each
+// (at least two, for an interval).
+int replicas_for_budget(long long particle_steps, long long per_replica) {
+  const long long n = particle_steps / per_replica;
+  if (n > 10'000'000) throw InputError("sampling: --particle-steps asks for more than 1e7 replicas per cell");
+  return int(std::max(2LL, n));
+}
 
 StepParams params_for(const std::string& scheme, double h, double gamma, double T, Metric metric) {
   StepParams par;
@@ -301,14 +322,23 @@ std::string key_of(const std::string& scheme) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const RankSession ranks(argc, argv);
   Config cfg;
   const ConfigTable table = cfg.table();
+  long long particle_steps = 0;
   const StudyOptions opt = parse_cli(
       argc, argv, "sampling",
       "Configurational sampling error against dt for BAOAB, ABOBA, OBABO, BABO and seed: the flat harmonic "
       "oscillator against the closed forms and the discrete Lyapunov equation, and the Poincare ball with "
       "a hyperbolic harmonic well against its exact radial law; kinetic and configurational temperature",
-      [&](CLI::App& app) { table.add_options(app); });
+      [&](CLI::App& app) {
+        table.add_options(app);
+        // Outside the config table: a run without it keeps its header (and bytes).
+        app.add_option("--particle-steps", particle_steps,
+                       "a budget of particle-steps per (scheme, dt) cell, split into independent replicas "
+                       "(sets the replica count of each part; the intervals shrink as 1/sqrt(N))")
+            ->check(CLI::Range(1LL, 1'000'000'000'000'000LL));
+      });
   return guarded("sampling", [&] {
     if (opt.quick) {
       cfg.flat_dts = {0.25, 1.0};
@@ -342,22 +372,30 @@ int main(int argc, char** argv) {
       size_t scheme, dt;
       int replica;
     };
+    const long long flat_per_replica = (long long)cfg.flat_batch * cfg.flat_steps;
+    const long long ball_per_replica = (long long)cfg.ball_batch * cfg.ball_steps;
+    const int flat_replicas = particle_steps ? replicas_for_budget(particle_steps, flat_per_replica) : cfg.replicas;
+    const int ball_replicas = particle_steps ? replicas_for_budget(particle_steps, ball_per_replica) : cfg.replicas;
     std::vector<Item> items;
     for (size_t s = 0; s < kBallSchemes.size(); ++s)
       for (size_t d = 0; d < cfg.ball_dts.size(); ++d)
-        for (int r = 0; r < cfg.replicas; ++r) items.push_back({1, s, d, r});
+        for (int r = 0; r < ball_replicas; ++r) items.push_back({1, s, d, r});
     for (size_t s = 0; s < kSchemes.size(); ++s)
       for (size_t d = 0; d < cfg.flat_dts.size(); ++d)
-        for (int r = 0; r < cfg.replicas; ++r) items.push_back({0, s, d, r});
+        for (int r = 0; r < flat_replicas; ++r) items.push_back({0, s, d, r});
     Progress progress("sampling", items.size());
     std::vector<Accum> acc(items.size());
-    parallel_for(items.size(), opt.threads, [&](size_t i) {
-      const Item& it = items[i];
-      const std::uint64_t seed = derive_seed(opt.seed, (it.part * 64 + it.scheme) * 4096 + it.dt * 256 + it.replica);
-      acc[i] = it.part == 0 ? run_flat(cfg, kSchemes[it.scheme], cfg.flat_dts[it.dt], seed)
-                            : run_ball(cfg, kBallSchemes[it.scheme], cfg.ball_dts[it.dt], seed);
-      progress.advance();
-    });
+    // The replicas are the items: spread over ranks, and over threads within each.
+    distributed_for(
+        items.size(), opt.threads,
+        [&](size_t i) {
+          const Item& it = items[i];
+          const std::uint64_t seed = replica_seed(opt.seed, it.part, it.scheme, it.dt, it.replica);
+          acc[i] = it.part == 0 ? run_flat(cfg, kSchemes[it.scheme], cfg.flat_dts[it.dt], seed)
+                                : run_ball(cfg, kBallSchemes[it.scheme], cfg.ball_dts[it.dt], seed);
+          progress.advance();
+        },
+        [&](size_t i) { return std::tie(acc[i]); });
     auto replicas_of = [&](int part, size_t s, size_t d) {
       std::vector<const Accum*> v;
       for (size_t i = 0; i < items.size(); ++i)
@@ -366,7 +404,9 @@ int main(int argc, char** argv) {
     };
 
     OutputDir out(opt.out_dir);
-    const CsvHeader header = make_header(opt, table.json());
+    nlohmann::json config = table.json();
+    if (particle_steps) config["particle_steps"] = particle_steps;
+    const CsvHeader header = make_header(opt, config);
     Summary sum;
 
     // Part 1 tables.
@@ -480,7 +520,30 @@ int main(int argc, char** argv) {
             "largest relative difference between the closed forms and the Lyapunov solution", 2);
     sum.add("flat_max_z_score", max_z,
             "largest |sampled - exact discrete| / standard error of <x^2>, <p^2> over schemes and dt (flat)", 3);
-    sum.add("replicas", cfg.replicas, "independent replicas per scheme and dt");
+    if (!particle_steps) {
+      sum.add("replicas", cfg.replicas, "independent replicas per scheme and dt");
+    } else {
+      sum.add("particle_steps", double(particle_steps), "budget of particle-steps per scheme and dt", 3);
+      sum.add("flat_replicas", flat_replicas, "independent replicas per scheme and dt (flat, from the budget)");
+      sum.add("ball_replicas", ball_replicas, "independent replicas per scheme and dt (ball, from the budget)");
+      // Per cell: the budget spent and the 95 % interval of the headline average.
+      CsvWriter bw(out.path("budget.csv"), header,
+                   {"part", "scheme", "dt", "replicas", "particle_steps", "mean", "ci95_half_width"});
+      for (int part : {0, 1}) {
+        const auto& names = part == 0 ? kSchemes : kBallSchemes;
+        const auto& dts = part == 0 ? cfg.flat_dts : cfg.ball_dts;
+        for (size_t s = 0; s < names.size(); ++s)
+          for (size_t d = 0; d < dts.size(); ++d) {
+            std::vector<double> v;
+            for (const Accum* a : replicas_of(part, s, d)) v.push_back(a->x2);
+            const MeanInterval ci = replica_interval(v, 0.95);
+            const long long per = part == 0 ? flat_per_replica : ball_per_replica;
+            bw.row({part == 0 ? "flat_x2" : "ball_rho2", names[s], dts[d], v.size(),
+                    double(per) * double(v.size()), ci.mean, ci.hi - ci.mean});
+          }
+      }
+      bw.close();
+    }
     sum.add("omega", cfg.omega, "flat oscillator frequency", 3);
     sum.add("kt", cfg.kT, "flat oscillator temperature kT", 3);
     sum.add("gamma", cfg.gamma, "flat oscillator friction", 3);

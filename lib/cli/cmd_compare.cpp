@@ -22,9 +22,11 @@
 
 #include "cli/commands.hpp"
 #include "cli/load_model.hpp"
+#include "distributed/communicator.hpp"
 #include "common/csv.hpp"
 #include "common/figure.hpp"
 #include "common/output_dir.hpp"
+#include "common/rank_session.hpp"
 #include "common/scheme_comparison.hpp"
 #include "integrators/fields/field_spec.hpp"
 #include "grad/world_model_spec.hpp"
@@ -241,7 +243,7 @@ std::unique_ptr<OutputDir> open_out_dir(const fs::path& dir) {
   }
 }
 
-int run_compare(CompareOptions& o) {
+int run_compare_here(CompareOptions& o) {
   validate(o);
   const std::vector<ComparedScheme> schemes = resolve_schemes(o);
   fields::install_world_model_field<double>(o.weights, o.reference_version);
@@ -264,6 +266,22 @@ int run_compare(CompareOptions& o) {
     throw;
   }
   return 0;
+}
+
+// Under mpirun every rank runs the comparison with its share of the schemes (compare_schemes
+// distributes them); rank 0 alone writes and prints. An error on one rank ends all of them, as
+// the others may be waiting for its results.
+int run_compare(CompareOptions& o) {
+  int no_argc = 0;
+  char** no_argv = nullptr;
+  const study::RankSession ranks(no_argc, no_argv);
+  try {
+    return run_compare_here(o);
+  } catch (const std::exception& e) {
+    if (dist::size() == 1) throw;
+    std::cerr << "cwm: error (rank " << dist::rank() << "): " << e.what() << std::endl;
+    dist::abort_all(1);
+  }
 }
 
 std::function<int()> add_compare(CLI::App& app) {

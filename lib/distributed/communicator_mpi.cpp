@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <cstdlib>
+#include <exception>
 #include <iostream>
 #include <limits>
 #include <string>
@@ -77,7 +78,11 @@ Session::Session(int& argc, char**& argv) {
 }
 
 Session::~Session() {
-  if (owns_ && initialised()) MPI_Finalize();
+  if (!owns_ || !initialised()) return;
+  // Unwinding past the session with other ranks alive: they may wait in a collective for this
+  // one, and MPI_Finalize would wait for them. End the run instead of hanging it.
+  if (std::uncaught_exceptions() > 0 && size() > 1) MPI_Abort(MPI_COMM_WORLD, 1);
+  MPI_Finalize();
 }
 
 int rank() {

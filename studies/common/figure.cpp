@@ -14,6 +14,7 @@
 
 #include "common/csv.hpp"
 #include "core/types.hpp"
+#include "distributed/communicator.hpp"
 
 namespace cwm::study {
 namespace fs = std::filesystem;
@@ -210,6 +211,8 @@ std::string gnuplot_script(const Figure& fig, const PlotInputs& in, const std::s
 
 RenderedFigure render(const Figure& fig, const fs::path& stem) {
   if (fig.series.empty()) throw InputError("figure '" + fig.title + "' has no series");
+  // Under MPI only rank 0 draws (and publishes): nothing reads a figure back.
+  if (!dist::is_root()) return {fs::path(stem.string() + ".png"), fs::path(stem.string() + ".svg")};
   TempDir tmp;
   PlotInputs in;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo, y_lo = lo, y_hi = -lo;

@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "core/types.hpp"
+#include "distributed/communicator.hpp"
 #include "io/atomic_file.hpp"
 
 namespace cwm::study {
@@ -39,6 +40,16 @@ void remove_dead_stagings(const fs::path& dir) {
 OutputDir::OutputDir(fs::path final_dir) : final_(std::move(final_dir)) {
   if (final_.empty()) throw InputError("the output directory is empty");
   std::error_code ec;
+  if (!dist::is_root()) {
+    // Under MPI only rank 0 publishes. The other ranks run the same code after each sweep,
+    // which may read back a CSV it wrote, so they stage into a private scratch directory
+    // outside the results, removed at the end and never published.
+    staging_ = fs::temp_directory_path() /
+               ("cwm-rank" + std::to_string(dist::rank()) + "-" + std::to_string(::getpid()));
+    fs::create_directory(staging_, ec);
+    if (ec) throw InputError("cannot create " + staging_.string() + ": " + ec.message());
+    return;
+  }
   fs::create_directories(final_, ec);
   if (ec || !fs::is_directory(final_))
     throw InputError("cannot create output directory " + final_.string() + ": " + ec.message());
@@ -75,6 +86,12 @@ std::vector<std::string> OutputDir::commit() {
     names.push_back(entry.path().filename().string());
   }
   std::sort(names.begin(), names.end());
+  if (!dist::is_root()) {
+    std::error_code ec;
+    fs::remove_all(staging_, ec);
+    committed_ = true;
+    return names;
+  }
   for (const auto& name : names) io::publish_file_atomic((staging_ / name).string(), (final_ / name).string());
   fs::remove(staging_);
   committed_ = true;

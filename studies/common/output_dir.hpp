@@ -1,6 +1,7 @@
 // Atomic study output. A study writes every file into results/<study>/.staging-<pid>/ and
 // commit() moves them into results/<study>/ at the very end, so a study that fails or is
-// interrupted midway leaves the previous results exactly as they were.
+// interrupted midway leaves the previous results exactly as they were. Under MPI only rank 0
+// publishes; the other ranks stage into a private scratch directory that commit() removes.
 #pragma once
 #include <filesystem>
 #include <string>

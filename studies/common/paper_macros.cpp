@@ -10,6 +10,7 @@
 
 #include "common/summary.hpp"
 #include "core/types.hpp"
+#include "distributed/communicator.hpp"
 #include "io/atomic_file.hpp"
 
 namespace cwm::study {
@@ -55,6 +56,7 @@ void write_if_changed(const fs::path& path, const std::string& text, GeneratedFi
     log.unchanged.push_back(path);
     return;
   }
+  if (!dist::is_root()) return;  // under MPI only rank 0 writes
   io::write_file_atomic(path.string(), text);
   log.written.push_back(path);
 }

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "distributed/communicator.hpp"
+
 namespace cwm::study {
 namespace {
 constexpr int kBarWidth = 30;
@@ -13,7 +15,7 @@ constexpr auto kRedrawInterval = std::chrono::milliseconds(100);  // keeps termi
 }  // namespace
 
 Progress::Progress(std::string label, std::size_t total)
-    : Progress(std::move(label), total, ::isatty(2) == 1) {}
+    : Progress(std::move(label), total, ::isatty(2) == 1 && dist::is_root()) {}  // one bar per run, rank 0's
 
 Progress::Progress(std::string label, std::size_t total, bool enabled)
     : label_(std::move(label)), total_(total), enabled_(enabled),

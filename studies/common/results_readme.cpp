@@ -9,6 +9,7 @@
 #include "common/paper_macros.hpp"
 #include "common/summary.hpp"
 #include "core/types.hpp"
+#include "distributed/communicator.hpp"
 #include "io/atomic_file.hpp"
 #include "io/text_file.hpp"
 
@@ -106,6 +107,7 @@ std::string expand_results_readme(const std::string& template_text, const fs::pa
 bool write_results_readme(const fs::path& templ, const fs::path& results, const fs::path& out) {
   const std::string text = expand_results_readme(read_text_file(templ.string()), results);
   if (fs::exists(out) && read_text_file(out.string()) == text) return false;
+  if (!dist::is_root()) return false;  // under MPI only rank 0 writes
   io::write_file_atomic(out.string(), text);
   return true;
 }

@@ -5,13 +5,29 @@
 #include <cmath>
 #include <limits>
 
+#include "common/codec.hpp"
+#include "common/distributed_for.hpp"
 #include "common/flat_oscillator.hpp"
-#include "common/parallel.hpp"
 #include "common/start_states.hpp"
 #include "common/strong_error.hpp"
 #include "integrators/fields/analytic.hpp"
 
+namespace cwm {
+// The fields that travel between MPI ranks (distributed_for): everything a comparison holds.
+CWM_CODEC_FIELDS_OF(Scheme, s, s.name, s.steps)
+}  // namespace cwm
+
 namespace cwm::study {
+
+CWM_CODEC_FIELDS_OF(ComparedScheme, c, c.label, c.scheme, c.variants)
+CWM_CODEC_FIELDS_OF(StrongResult, s, s.system, s.h, s.error, s.halving, s.cpu_seconds, s.steps, s.field_evals,
+                    s.floor, s.fit, s.window_h_min, s.window_h_max, s.constant, s.verdict, s.consistent)
+CWM_CODEC_FIELDS_OF(EnergyTrace, e, e.step, e.err_max, e.err_mean, e.envelope, e.err15_max, e.r_max,
+                    e.envelope_final, e.growth, e.r_max_all, e.growth_se, e.growth_points)
+CWM_CODEC_FIELDS_OF(SamplingResult, s, s.x2_bias, s.kinetic_T, s.config_T, s.x2_exact, s.stable, s.verdict)
+CWM_CODEC_FIELDS_OF(StabilityScan, s, s.largest_stable, s.first_unstable, s.tried, s.stable, s.method)
+CWM_CODEC_FIELDS_OF(SchemeComparison, c, c.scheme, c.strong, c.energy, c.energy_verdict, c.sampling, c.stability,
+                    c.stability_verdict, c.force_evals_per_step, c.curl_evals_per_step, c.cpu_ns_per_particle_step)
 
 namespace ref = cwm::reference;
 
@@ -151,7 +167,8 @@ std::vector<SchemeComparison> compare_schemes(const std::vector<ComparedScheme>&
   const Start start = make_start(c.batch, field.dim(), c.r_min, c.r_max, c.speed, derive_seed(seed, 0));
   const std::uint64_t sampling_seed = derive_seed(seed, 1);
   std::vector<SchemeComparison> out(schemes.size());
-  parallel_for(schemes.size(), threads, [&](std::size_t i) {
+  // One scheme an item, over MPI ranks and threads; every rank ends with all of them.
+  distributed_for(schemes.size(), threads, [&](std::size_t i) {
     const ComparedScheme& cs = schemes[i];
     SchemeComparison& r = out[i];
     r.scheme = cs;
@@ -185,7 +202,7 @@ std::vector<SchemeComparison> compare_schemes(const std::vector<ComparedScheme>&
     r.stability = scan_stability(cs.scheme, cs.variants, field, c.beta_curl, start, c.stab_h_min, c.stab_h_max,
                                  c.bisections, c.stab_t);
     r.stability_verdict = stability_verdict(r.stability, c);
-  });
+  }, [&](std::size_t i) { return std::tie(out[i]); });
   return out;
 }
 

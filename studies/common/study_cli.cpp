@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "common/provenance.hpp"
+#include "distributed/communicator.hpp"
 #include "io/shipped_model.hpp"
 
 namespace cwm::study {
@@ -73,8 +74,13 @@ int guarded(const std::string& study, const std::function<void()>& body) {
     body();
     return 0;
   } catch (const std::exception& e) {
-    std::cerr << study << ": error: " << e.what() << '\n';
-    return 1;
+    if (dist::size() == 1) {
+      std::cerr << study << ": error: " << e.what() << '\n';
+      return 1;
+    }
+    // Under MPI the other ranks may be waiting for this one in a gather: end them all.
+    std::cerr << study << ": error (rank " << dist::rank() << "): " << e.what() << std::endl;
+    dist::abort_all(1);
   }
 }
 

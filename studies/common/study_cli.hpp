@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "common/csv.hpp"
+#include "common/rank_session.hpp"
 
 namespace cwm::study {
 
@@ -55,6 +56,7 @@ CsvHeader make_header(const StudyOptions& options, nlohmann::json config = nlohm
 // Runs `body`, turning an escaping exception into "<study>: error: <what>" on stderr and
 // exit status 1 (the OutputDir destructor then discards the staged files). Use as
 //   int main(int argc, char** argv) { return cwm::study::guarded("convergence", [&] { ... }); }
+// Under MPI (more than one rank) an error on any rank ends every rank (dist::abort_all).
 int guarded(const std::string& study, const std::function<void()>& body);
 
 }  // namespace cwm::study
