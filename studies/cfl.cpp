@@ -35,6 +35,7 @@
 #include "common/model_outputs.hpp"
 #include "common/figure.hpp"
 #include "common/output_dir.hpp"
+#include "common/distributed_for.hpp"
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
 #include "common/provenance.hpp"
@@ -251,6 +252,7 @@ CellResult summarise(const std::vector<TrajectoryStats>& st) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const RankSession ranks(argc, argv);
   Config cfg;
   const ConfigTable table = cfg.table();
   const StudyOptions opt = parse_cli(
@@ -296,7 +298,7 @@ int main(int argc, char** argv) {
     const std::uint64_t noise_base = derive_seed(opt.seed, 1);
 
     std::vector<std::vector<CellResult>> all_results(nmod, std::vector<CellResult>(nc));  // [model][cell]
-    parallel_for(nmod * nc, opt.threads, [&](size_t j) {
+    distributed_for(nmod * nc, opt.threads, [&](size_t j) {
       const size_t k = j / nc, i = j % nc;
       const ModelConfig& mc = wms[k].config();
       const GridCell& c = cells[i];
@@ -309,7 +311,7 @@ int main(int argc, char** argv) {
       all_results[k][i] = summarise(r.stats);
       all_results[k][i].recompute_diff = r.recompute_diff;
       progress.advance();
-    });
+    }, [&](size_t j) { return std::tie(all_results[j / nc][j % nc]); });
     for (const auto& results : all_results)
       for (const CellResult& r : results)
         if (!(r.recompute_diff < 1e-9))

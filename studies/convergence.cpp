@@ -43,6 +43,7 @@
 #include "common/fit.hpp"
 #include "common/model_outputs.hpp"
 #include "common/output_dir.hpp"
+#include "common/distributed_for.hpp"
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
 #include "common/provenance.hpp"
@@ -238,6 +239,16 @@ Reference solve_reference(const Field<double>& base, const System& sys, double g
 
 using RunResult = HalvingRuns;
 
+}  // namespace
+
+namespace cwm::study {
+// What travels between MPI ranks (distributed_for): the references and the runs, whole.
+CWM_CODEC_FIELDS_OF(StrongReference, r, r.z, r.p, r.floor, r.r_min, r.r_max, r.rhs_evals)
+CWM_CODEC_FIELDS_OF(HalvingRuns, r, r.z, r.p, r.steps, r.force_evals, r.curl_evals, r.cpu_seconds)
+}  // namespace cwm::study
+
+namespace {
+
 RunResult run_scheme(const Variant& var, const Field<double>& field, double gamma, double beta, const Start& s,
                      double t_end, int k_min, int k_max) {
   return run_halvings(find_preset(var.preset)->scheme(), var.v, field, gamma, beta, s, t_end, k_min, k_max);
@@ -306,6 +317,7 @@ void add_slopes(Figure& f, double h0, double e0) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const RankSession ranks(argc, argv);
   Config cfg;
   const ConfigTable table = cfg.table();
   const StudyOptions opt = parse_cli(
@@ -401,18 +413,18 @@ int main(int argc, char** argv) {
     Progress progress("convergence", n_refs + items.size());
 
     std::vector<Reference> refs(n_refs);
-    parallel_for(n_refs, opt.threads, [&](size_t i) {
+    distributed_for(n_refs, opt.threads, [&](size_t i) {
       const size_t f = i / kSystems.size(), s = i % kSystems.size();
       refs[i] = solve_reference(*fields[f], kSystems[s], cfg.gamma, betas[f], starts[f], t_end_of(f), cfg.rtol, cfg.atol);
       progress.advance();
-    });
+    }, [&](size_t i) { return std::tie(refs[i]); });
     std::vector<RunResult> runs(items.size());
-    parallel_for(items.size(), opt.threads, [&](size_t i) {
+    distributed_for(items.size(), opt.threads, [&](size_t i) {
       const Item& it = items[i];
       runs[i] = run_scheme(it.var, *fields[it.field], cfg.gamma, betas[it.field], starts[it.field],
                            t_end_of(it.field), cfg.k_min, k_max_of(it.field));
       progress.advance();
-    });
+    }, [&](size_t i) { return std::tie(runs[i]); });
 
     OutputDir out(opt.out_dir);
     nlohmann::json config = table.json();

@@ -49,6 +49,7 @@
 #include "common/fit.hpp"
 #include "common/model_outputs.hpp"
 #include "common/output_dir.hpp"
+#include "common/distributed_for.hpp"
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
 #include "common/provenance.hpp"
@@ -207,6 +208,8 @@ struct WmTrace {
   double E_err_max_before_clamp = 0;  // largest finite |E - E0| at the recorded steps before that sample's first clamp
   long first_clamp = -1;       // first step with a sample at the projection radius (-1: never)
   long first_nonfinite = -1;   // first step with a non-finite energy (-1: never)
+  CWM_CODEC_FIELDS(step, z, p, force, control, E_err_max, E_err_mean, r_max, dz, dp, dforce, dcontrol, dE, E0,
+                   clamp_events, E_err_max_before_clamp, first_clamp, first_nonfinite)
 };
 
 WmTrace run_world_model(const Variant& var, const Field<double>& field, const Start& s, double h, long n, double beta,
@@ -299,6 +302,7 @@ class UncontrolledField final : public ForwardingField<double> {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const RankSession ranks(argc, argv);
   Config cfg;
   const ConfigTable table = cfg.table();
   const StudyOptions opt = parse_cli(
@@ -409,7 +413,7 @@ int main(int argc, char** argv) {
     Progress progress("energy_drift", items.size() + wm_fields.size() * wm_vars.size());
     std::vector<Trace> traces(items.size());
     std::vector<WmTrace> wm(items.size());
-    parallel_for(items.size(), opt.threads, [&](size_t i) {
+    distributed_for(items.size(), opt.threads, [&](size_t i) {
       const Item& it = items[i];
       if (it.part == 2)
         wm[i] = run_world_model(wm_vars[it.var], *wm_fields[it.field].field, wm_start, it.h, cfg.wm_steps,
@@ -419,7 +423,7 @@ int main(int argc, char** argv) {
         traces[i] = run_analytic(vars[it.var], *fields[it.field], starts[it.field], it.h,
                                  it.part == 0 ? cfg.steps : cfg.steps, cfg.beta_curl, cfg.per_decade, cfg.fit_decades);
       progress.advance();
-    });
+    }, [&](size_t i) { return std::tie(traces[i], wm[i]); });
 
     OutputDir out(opt.out_dir);
     nlohmann::json config = table.json();

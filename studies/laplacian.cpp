@@ -20,6 +20,7 @@
 #include "common/figure.hpp"
 #include "common/fit.hpp"
 #include "common/output_dir.hpp"
+#include "common/distributed_for.hpp"
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
 #include "common/study_cli.hpp"
@@ -153,6 +154,7 @@ Measurement measure(const Item& it, Index P, int replicas, uint64_t point_seed, 
 }  // namespace
 
 int main(int argc, char** argv) {
+  const RankSession ranks(argc, argv);
   int replicas = 200, points = 16;
   const StudyOptions opt = parse_cli(argc, argv, "laplacian",
                                      "Bias and variance of the Hutchinson finite-difference Laplace-Beltrami estimator.",
@@ -177,11 +179,11 @@ int main(int argc, char** argv) {
         }
     std::vector<Measurement> res(items.size());
     Progress bar("laplacian", items.size());
-    parallel_for(items.size(), opt.threads, [&](size_t i) {
+    distributed_for(items.size(), opt.threads, [&](size_t i) {
       const uint64_t point_stream = uint64_t(items[i].D) * 1000 + uint64_t(std::lround(items[i].radius * 100));
       res[i] = measure(items[i], points, replicas, derive_seed(opt.seed ^ 0x5eedULL, point_stream), derive_seed(opt.seed, i));
       bar.advance();
-    });
+    }, [&](size_t i) { return std::tie(res[i]); });
 
     OutputDir out(opt.out_dir);
     const CsvHeader header = make_header(opt, {{"replicas", replicas}, {"points_per_radius", points},

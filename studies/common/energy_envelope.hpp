@@ -10,6 +10,7 @@
 #pragma once
 #include <vector>
 
+#include "common/codec.hpp"
 #include "common/start_states.hpp"
 #include "integrators/schemes/stepper.hpp"
 
@@ -29,6 +30,8 @@ struct EnergyTrace {
   double envelope_final = 0, growth = 0, r_max_all = 0;
   double growth_se = 0;  // standard error of the growth exponent (NaN with two fitted points)
   std::size_t growth_points = 0;
+  CWM_CODEC_FIELDS(step, err_max, err_mean, envelope, err15_max, r_max, envelope_final, growth, r_max_all, growth_se,
+                   growth_points)
 };
 
 // `stepper` must be frictionless and noiseless (gamma = 0, T_c = 0) with step h.

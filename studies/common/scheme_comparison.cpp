@@ -22,8 +22,6 @@ namespace cwm::study {
 CWM_CODEC_FIELDS_OF(ComparedScheme, c, c.label, c.scheme, c.variants)
 CWM_CODEC_FIELDS_OF(StrongResult, s, s.system, s.h, s.error, s.halving, s.cpu_seconds, s.steps, s.field_evals,
                     s.floor, s.fit, s.window_h_min, s.window_h_max, s.constant, s.verdict, s.consistent)
-CWM_CODEC_FIELDS_OF(EnergyTrace, e, e.step, e.err_max, e.err_mean, e.envelope, e.err15_max, e.r_max,
-                    e.envelope_final, e.growth, e.r_max_all, e.growth_se, e.growth_points)
 CWM_CODEC_FIELDS_OF(SamplingResult, s, s.x2_bias, s.kinetic_T, s.config_T, s.x2_exact, s.stable, s.verdict)
 CWM_CODEC_FIELDS_OF(StabilityScan, s, s.largest_stable, s.first_unstable, s.tried, s.stable, s.method)
 CWM_CODEC_FIELDS_OF(SchemeComparison, c, c.scheme, c.strong, c.energy, c.energy_verdict, c.sampling, c.stability,
