@@ -35,6 +35,7 @@
 #include "common/csv.hpp"
 #include "common/figure.hpp"
 #include "common/flat_oscillator.hpp"
+#include "common/hyperbolic_well.hpp"
 #include "common/output_dir.hpp"
 #include "common/distributed_for.hpp"
 #include "common/parallel.hpp"
@@ -156,40 +157,6 @@ std::pair<double, double> closed_form(const std::string& scheme, double h, doubl
 }
 
 // ---- Part 2: the hyperbolic harmonic well ----
-
-// Phi = 1/2 kappa rho^2, rho = 2 atanh|z|: grad Phi = kappa rho (2 / (1 - r^2)) z / r. rho / r is
-// smooth at the origin (2 (1 + r^2/3 + r^4/5 + ...)), so the force is too.
-template <class T>
-class HyperbolicWell final : public fields::AnalyticField<T> {
- public:
-  HyperbolicWell(int dim, double kappa) : fields::AnalyticField<T>(dim), kappa_(kappa) {}
-  Mat<T> potential(const Mat<T>& z) const override {
-    Mat<T> phi(z.rows(), 1);
-    for (Index b = 0; b < z.rows(); ++b) {
-      const T rho = T(2) * atanh_(T(std::sqrt(z.row(b).squaredNorm())));
-      phi(b, 0) = T(0.5 * kappa_) * rho * rho;
-    }
-    return phi;
-  }
-  Mat<T> gradient(const Mat<T>& z) const override {
-    Mat<T> g(z.rows(), z.cols());
-    for (Index b = 0; b < z.rows(); ++b) {
-      const T r2 = z.row(b).squaredNorm();
-      g.row(b) = (T(kappa_) * rho_over_r(r2) * T(2) / (T(1) - r2)) * z.row(b);
-    }
-    return g;
-  }
-  std::string name() const override { return "hyperbolic-well:kappa=" + fields::format_param(kappa_); }
-
- private:
-  static T rho_over_r(const T& r2) {
-    using std::sqrt;
-    if (r2 < T(1e-8)) return T(2) * (T(1) + r2 / T(3) + r2 * r2 / T(5));
-    const T r = sqrt(r2);
-    return T(2) * atanh_(r) / r;
-  }
-  double kappa_;
-};
 
 // The exact radial law in rho for D = 3: density sinh^2(rho) exp(-rho^2 / (2 s^2)) / Z.
 struct RadialLaw {
