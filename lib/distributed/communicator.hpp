@@ -18,8 +18,10 @@
 namespace cwm::dist {
 
 // MPI_Init_thread (MPI_THREAD_FUNNELED: only the main thread calls MPI; worker threads compute)
-// on construction, MPI_Finalize on destruction. Started without mpirun it is an MPI singleton of
-// one rank. A second Session while one exists does nothing. Without MPI both are no-ops.
+// on construction, MPI_Finalize on destruction, when a launcher (mpirun, srun) started the
+// process; otherwise MPI stays uninitialised and the process is one rank (no MPI singleton: its
+// start-up costs about 0.5 s). A second Session while one exists does nothing. Without MPI both
+// are no-ops.
 class Session {
  public:
   Session(int& argc, char**& argv);

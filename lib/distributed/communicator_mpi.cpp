@@ -60,12 +60,23 @@ std::vector<T> gather_all(std::span<const T> mine, MPI_Datatype type) {
   return all;
 }
 
+// Whether a launcher started this process as one rank of a job: mpirun (Open MPI), or srun with
+// PMI-2 or PMIx, which name the job's ranks in the environment. Without one the process is a
+// single rank and MPI stays uninitialised: Open MPI's singleton start costs about 0.5 s of wall
+// time (140 ms of CPU) per process here, which every study run, every `cwm` command and every
+// test process would pay for nothing.
+bool started_by_launcher() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"})
+    if (std::getenv(v)) return true;
+  return false;
+}
+
 }  // namespace
 
 Session::Session(int& argc, char**& argv) {
   int already = 0;
   MPI_Initialized(&already);
-  if (already) return;
+  if (already || !started_by_launcher()) return;
   int provided = 0;
   if (MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS) {
     std::cerr << "cwm: MPI error: MPI_Init_thread failed" << std::endl;
