@@ -35,7 +35,7 @@ if(CWM_SANITIZE)
   target_link_options(cwm_core INTERFACE $<INSTALL_INTERFACE:-fsanitize=address,undefined>)
 endif()
 
-install(TARGETS cwm_core cwm_integrators cwm_model cwm_runs cwm_reference cwm_fits EXPORT cwmTargets
+install(TARGETS cwm_core cwm_integrators cwm_model cwm_runs cwm_reference cwm_fits ${CWM_RANK_LIBRARIES} EXPORT cwmTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS cwm cwm-full RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/lib/ DESTINATION ${CWM_INSTALL_INCLUDEDIR}

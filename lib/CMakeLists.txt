@@ -6,12 +6,23 @@
 #              gradients, losses, data, training, the oracle check (lib/nn ... lib/check).
 # The integrators' layers (cwm_integrators, cwm_reference, cwm_fits) are in integrators/.
 cwm_layer_sources(core CWM_CORE_SOURCES)
-# lib/distributed has one communicator per build: MPI_COMM_WORLD's, or the single rank's.
+# lib/distributed's communicator is one of two small libraries: MPI_COMM_WORLD's (cwm_rank_mpi,
+# with CWM_MPI) or the single rank's (cwm_rank_single). cwm_core links the MPI one unless the
+# executable linking it sets the property CWM_SINGLE_RANK: the light `cwm` does, so that it stays
+# a static executable without libmpi (Debian ships libmpi shared only, and a shared libmpi's
+# loading is most of a B = 1 rollout's process time); its commands that distribute run in
+# `cwm-full` (below).
+list(FILTER CWM_CORE_SOURCES EXCLUDE REGEX "/distributed/communicator_(single|mpi)\\.cpp$")
+add_library(cwm_rank_single STATIC distributed/communicator_single.cpp)
+target_include_directories(cwm_rank_single PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+set(CWM_RANK_LIBRARIES cwm_rank_single)
 if(CWM_MPI)
-  list(FILTER CWM_CORE_SOURCES EXCLUDE REGEX "/distributed/communicator_single\\.cpp$")
-else()
-  list(FILTER CWM_CORE_SOURCES EXCLUDE REGEX "/distributed/communicator_mpi\\.cpp$")
+  add_library(cwm_rank_mpi STATIC distributed/communicator_mpi.cpp)
+  target_include_directories(cwm_rank_mpi PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(cwm_rank_mpi PRIVATE MPI::MPI_CXX)
+  list(APPEND CWM_RANK_LIBRARIES cwm_rank_mpi)
 endif()
+set(CWM_RANK_LIBRARIES ${CWM_RANK_LIBRARIES} PARENT_SCOPE)  # installed with the layers (cmake/cwm_package.cmake)
 add_library(cwm_core STATIC ${CWM_CORE_SOURCES})
 target_include_directories(cwm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                            $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> ${RANDOM123_INCLUDE_DIR})
@@ -19,8 +30,11 @@ target_link_libraries(cwm_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
 # Random123 headers trip -Wpedantic; they are a system dependency.
 target_compile_definitions(cwm_core PUBLIC EIGEN_DONT_PARALLELIZE)
 if(CWM_MPI)
-  # PRIVATE: only communicator_mpi.cpp sees mpi.h; users of cwm_core link libmpi through it.
-  target_link_libraries(cwm_core PRIVATE MPI::MPI_CXX)
+  # $<TARGET_NAME:...> so that the exported package names them cwm::cwm_rank_* too.
+  target_link_libraries(cwm_core PUBLIC
+    "$<IF:$<BOOL:$<TARGET_PROPERTY:CWM_SINGLE_RANK>>,$<TARGET_NAME:cwm_rank_single>,$<TARGET_NAME:cwm_rank_mpi>>")
+else()
+  target_link_libraries(cwm_core PUBLIC cwm_rank_single)
 endif()
 # The shipped model's path (io/shipped_model.cpp) is inside the source tree.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/io/shipped_model.cpp PROPERTIES
@@ -54,6 +68,11 @@ target_link_libraries(cwm_all_layers INTERFACE cwm_model cwm_runs cwm_reference 
 # command, --help, no subcommand, a typo) it execs `cwm-full` beside it with the same arguments,
 # so help, messages and exit codes are the full command line's (cli/dispatch.cpp).
 set(CWM_SOLVER_COMMANDS cmd_fit_hodge.cpp cmd_identify.cpp cmd_reference.cpp cmd_compare.cpp)
+# With MPI, `cwm train` distributes (mpirun -n R cwm train): it runs in `cwm-full`, which links
+# libmpi, while the light executable keeps the single rank.
+if(CWM_MPI)
+  list(APPEND CWM_SOLVER_COMMANDS cmd_train.cpp)
+endif()
 file(GLOB CWM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 set(CWM_CLI_LIGHT_SOURCES ${CWM_CLI_SOURCES})
 foreach(cmd ${CWM_SOLVER_COMMANDS})
@@ -63,11 +82,11 @@ add_executable(cwm-full ${CWM_CLI_SOURCES})
 target_link_libraries(cwm-full PRIVATE cwm_all_layers CLI11::CLI11)
 add_executable(cwm ${CWM_CLI_LIGHT_SOURCES})
 target_link_libraries(cwm PRIVATE cwm_runs CLI11::CLI11)
+set_target_properties(cwm PROPERTIES CWM_SINGLE_RANK ON)  # cwm_rank_single, not libmpi (above)
 target_link_options(cwm PRIVATE LINKER:--as-needed)
 # Static (Debian ships libc.a, libm.a and libstdc++.a): the dynamic loader then maps and relocates
-# nothing at exec. Not with the sanitizers, whose runtimes are shared libraries, nor with MPI,
-# which Debian ships as shared libraries only.
-if(NOT CWM_SANITIZE AND NOT CWM_MPI)
+# nothing at exec. Not with the sanitizers, whose runtimes are shared libraries.
+if(NOT CWM_SANITIZE)
   target_link_options(cwm PRIVATE -static)
 endif()
 target_compile_definitions(cwm PRIVATE CWM_FULL_EXECUTABLE="cwm-full")
