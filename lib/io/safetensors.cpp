@@ -13,6 +13,7 @@
 #include <string_view>
 
 #include "io/atomic_file.hpp"
+#include "io/json_excerpt.hpp"
 
 namespace cwm::io {
 
@@ -173,21 +174,21 @@ Tensor parse_entry(const std::string& name, const json& e, uint64_t data_size, c
   if (!sh.is_array()) throw InputError(ctx + ": \"shape\" is not an array");
   for (const json& d : sh) {
     int64_t v = 0;
-    if (!as_int64(d, v)) throw InputError(ctx + ": \"shape\" entries must be integers that fit in int64 (got " + d.dump() + ")");
+    if (!as_int64(d, v)) throw InputError(ctx + ": \"shape\" entries must be integers that fit in int64 (got " + json_excerpt(d) + ")");
     t.shape.push_back(v);
   }
   const uint64_t expected = checked_bytes(t.shape, t.dtype, ctx);
 
   const json& off = e["data_offsets"];
   if (!off.is_array() || off.size() != 2 || !off[0].is_number_unsigned() || !off[1].is_number_unsigned())
-    throw InputError(ctx + ": \"data_offsets\" must be two non-negative integers (got " + off.dump() + ")");
+    throw InputError(ctx + ": \"data_offsets\" must be two non-negative integers (got " + json_excerpt(off) + ")");
   range = {off[0].get<uint64_t>(), off[1].get<uint64_t>(), &name};
-  if (range.end < range.begin) throw InputError(ctx + ": data_offsets end < begin (" + off.dump() + ")");
+  if (range.end < range.begin) throw InputError(ctx + ": data_offsets end < begin (" + json_excerpt(off) + ")");
   if (range.end > data_size)
-    throw InputError(ctx + ": data_offsets " + off.dump() + " exceed the data buffer of " +
+    throw InputError(ctx + ": data_offsets " + json_excerpt(off) + " exceed the data buffer of " +
                      std::to_string(data_size) + " bytes");
   if (range.end - range.begin != expected)
-    throw InputError(ctx + ": data_offsets " + off.dump() + " span " + std::to_string(range.end - range.begin) +
+    throw InputError(ctx + ": data_offsets " + json_excerpt(off) + " span " + std::to_string(range.end - range.begin) +
                      " bytes, but " + dtype_name(t.dtype) + " " + shape_string(t.shape) + " needs " +
                      std::to_string(expected));
   return t;

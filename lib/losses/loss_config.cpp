@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/types.hpp"
+#include "io/json_excerpt.hpp"
 
 namespace cwm {
 
@@ -48,7 +49,7 @@ const Key kKeys[] = {
 };
 
 double get_weight(const json& v, const std::string& key) {
-  if (!v.is_number()) fail(key, "must be a number (got " + v.dump() + ")");
+  if (!v.is_number()) fail(key, "must be a number (got " + io::json_excerpt(v) + ")");
   const double x = v.get<double>();
   if (!std::isfinite(x) || x < 0) fail(key, "must be a finite number >= 0 (got " + number_text(x) + ")");
   return x;
@@ -56,12 +57,12 @@ double get_weight(const json& v, const std::string& key) {
 
 int get_count(const json& v, const std::string& key) {
   // A float in an integer slot usually means the wrong field was filled in: 4.0 is rejected too.
-  if (!v.is_number_integer()) fail(key, "must be an integer >= 1 (got " + v.dump() + ")");
+  if (!v.is_number_integer()) fail(key, "must be an integer >= 1 (got " + io::json_excerpt(v) + ")");
   if (v.is_number_unsigned() ? v.get<uint64_t>() > uint64_t(std::numeric_limits<int>::max())
                              : (v.get<int64_t>() < 1 || v.get<int64_t>() > std::numeric_limits<int>::max()))
-    fail(key, "must be an integer >= 1 that fits in an int (got " + v.dump() + ")");
+    fail(key, "must be an integer >= 1 that fits in an int (got " + io::json_excerpt(v) + ")");
   const int x = static_cast<int>(v.get<int64_t>());
-  if (x < 1) fail(key, "must be an integer >= 1 (got " + v.dump() + ")");
+  if (x < 1) fail(key, "must be an integer >= 1 (got " + io::json_excerpt(v) + ")");
   return x;
 }
 

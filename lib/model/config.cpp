@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/types.hpp"
+#include "io/json_excerpt.hpp"
 
 namespace cwm {
 
@@ -35,7 +36,7 @@ int get_int(const json& v, const std::string& key, int min) {
   } else if (v.is_number_integer()) {
     x = v.get<int64_t>();
   } else {
-    fail(key, rule + " (got " + v.dump() + ")");
+    fail(key, rule + " (got " + io::json_excerpt(v) + ")");
   }
   if (x < min || x > std::numeric_limits<int>::max()) fail(key, rule + " (got " + std::to_string(x) + ")");
   return static_cast<int>(x);
@@ -44,14 +45,14 @@ int get_int(const json& v, const std::string& key, int min) {
 // Any JSON number (1 as well as 1.0), finite. JSON text cannot spell NaN or infinity, but a
 // json value built in code can hold them.
 double get_double(const json& v, const std::string& key) {
-  if (!v.is_number()) fail(key, "must be a number (got " + v.dump() + ")");
+  if (!v.is_number()) fail(key, "must be a number (got " + io::json_excerpt(v) + ")");
   const double x = v.get<double>();
   if (!std::isfinite(x)) fail(key, "must be finite (got " + number_text(x) + ")");
   return x;
 }
 
 bool get_bool(const json& v, const std::string& key) {
-  if (!v.is_boolean()) fail(key, "must be a boolean (got " + v.dump() + ")");
+  if (!v.is_boolean()) fail(key, "must be a boolean (got " + io::json_excerpt(v) + ")");
   return v.get<bool>();
 }
 

@@ -142,6 +142,17 @@ TEST(ConfigParse, RejectsNonIntegerDimensions) {
   expect_rejected(json{{"d_model", nullptr}}, "\"d_model\" must be an integer >= 1");
 }
 
+// A wrong value is quoted in the message if it is a scalar or a short flat array, and otherwise
+// named by its size (io/json_excerpt.hpp): dumping a deeply nested value overflowed the stack
+// (tests/fuzz/regressions/model_config/value-nested-100000-deep).
+TEST(ConfigParse, QuotesNestedValuesBySize) {
+  expect_message(json{{"latent_dim", json::array({1, 2})}}, "config: \"latent_dim\" must be an integer >= 1 (got [1,2])");
+  expect_message(json{{"latent_dim", json::array({json::array({1})})}},
+                 "config: \"latent_dim\" must be an integer >= 1 (got an array of size 1)");
+  expect_message(json{{"dt", json{{"a", 1}, {"b", 2}}}}, "config: \"dt\" must be a number (got an object of size 2)");
+  expect_message(json{{"dt", "0.1"}}, "config: \"dt\" must be a number (got \"0.1\")");
+}
+
 TEST(ConfigParse, RejectsDimensionsBelowOne) {
   expect_message(json{{"latent_dim", 0}}, "config: \"latent_dim\" must be an integer >= 1 (got 0)");
   expect_rejected(json{{"action_dim", -2}}, "\"action_dim\" must be an integer >= 1 (got -2)");
