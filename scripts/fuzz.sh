@@ -9,7 +9,8 @@
 # and by the regression inputs. An input that crashes, leaks, trips a sanitizer or runs longer than
 # 1 s is copied to tests/fuzz/regressions/<target>/ (the ordinary suite's fuzz_regressions_test
 # then feeds it to the parser forever) and the script fails. One line per target reports the
-# executions, the time and the coverage (libFuzzer's edge count "cov" and feature count "ft").
+# executions, their rate, the time, the coverage (libFuzzer's edge count "cov" and feature count
+# "ft") and the corpus size (inputs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
@@ -34,7 +35,9 @@ failed=()
 for t in $TARGETS; do
   corpus=$WORK/corpus/$t artifacts=$WORK/artifacts/$t regress=tests/fuzz/regressions/$t
   mkdir -p "$corpus" "$artifacts" "$regress"
-  limits=(-max_total_time="$SECONDS_PER_TARGET")
+  # Inputs up to 64 KiB (the seeds' cap, scripts/fuzz-seeds.py): longer corpus files, such as the
+  # 200 KB regression inputs, are cut to that when loaded, so that a mutation stays cheap.
+  limits=(-max_total_time="$SECONDS_PER_TARGET" -max_len=65536)
   if [ -n "${CWM_FUZZ_RUNS:-}" ]; then limits+=(-runs="$CWM_FUZZ_RUNS"); fi
   log=$WORK/$t.log
   start=$(date +%s)
@@ -46,7 +49,9 @@ for t in $TARGETS; do
   mv "$WORK/fuzz-0.log" "$log" 2>/dev/null || true
   elapsed=$(( $(date +%s) - start ))
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
   cov=$(grep -o 'cov: [0-9]* ft: [0-9]*' "$log" | tail -1)
+  units=$(find "$corpus" -type f | wc -l)
   new=0
   for a in "$artifacts"/*; do
     [ -e "$a" ] || continue
@@ -55,7 +60,8 @@ for t in $TARGETS; do
     cp "$a" "$regress/" && new=$((new + 1))
     rm -f "$a"
   done
-  printf 'fuzz_%-13s execs %-9s time %4ss  %s\n' "$t" "${execs:-?}" "$elapsed" "${cov:-cov: ?}"
+  printf 'fuzz_%-13s execs %-9s exec/s %-6s time %4ss  %s  corpus %s\n' "$t" "${execs:-?}" "${rate:-?}" \
+    "$elapsed" "${cov:-cov: ?}" "$units"
   if [ "$rc" -ne 0 ] || [ "$new" -ne 0 ]; then
     failed+=("$t")
     echo "  FAILED (exit $rc, $new new input(s) in $regress); log: $log" >&2
