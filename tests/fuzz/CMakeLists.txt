@@ -5,8 +5,8 @@
 set(CWM_FUZZ_TARGETS safetensors model_config loss_config scheme field_spec model_inputs)
 
 # The model layer's translation units the parsers call, and only those: the targets are built
-# cold on every CI run (scripts/test.sh), and the whole of cwm_model (training, tapes, the
-# oracle check) would triple that build. The core and integrator layers are small and linked
+# cold on every CI run (scripts/test.sh), and with the whole of cwm_model (training, tapes, the
+# oracle check) that build had 52 steps instead of 26 (145 s cold on 2 cores, README). The core and integrator layers are small and linked
 # whole. A new call from a parser into another file of lib/ shows up as an undefined symbol at
 # the link of the fuzz targets; add that file here.
 set(CWM_FUZZ_MODEL_SOURCES model/config.cpp model/model_io.cpp model/rollout_io.cpp
