@@ -27,7 +27,7 @@ std::string stem_of(const std::string& path) {
 std::function<int()> add_train(CLI::App& app) {
   struct Opts {
     std::string data, config, init, out, resume, checkpoint, log, eval_log, loss_config, reference_version, mode = "rollout",
-                rotation = "boris-reference";
+                rotation = "boris-reference", reduction = "batched";
     int epochs = 0, eval_every = 0;
     Index batch = 32;
     double lr = 1e-3, clip = 1.0;
@@ -53,6 +53,10 @@ std::function<int()> add_train(CLI::App& app) {
   s->add_option("--rotation", o->rotation,
                  "rotation variant of the R sub-step in training (rollout mode): boris-reference (the reference's), cayley, exp")
       ->capture_default_str();
+  s->add_option("--reduction", o->reduction,
+                 "gradient reduction (rollout mode): batched (one taped rollout of the mini-batch, the default) or per-sample "
+                 "(one per sample, added in batch order: the same weights on any number of ranks)")
+      ->capture_default_str();
   s->add_option("--seed", o->seed, "seed of the initialisation, the batch order and the thermostat draws")->capture_default_str();
   s->add_option("--out", o->out, "trained weights (safetensors state dict with __metadata__.config)")->required();
   s->add_option("--resume", o->resume, "continue exactly from a checkpoint of this run");
@@ -74,6 +78,7 @@ std::function<int()> add_train(CLI::App& app) {
     train::TrainOptions t;
     t.mode = train::parse_train_mode(o->mode);
     t.rotation = grad::parse_trainable_rotation(o->rotation);
+    t.reduction = parse_gradient_reduction(o->reduction);
     t.epochs = o->epochs;
     t.batch = o->batch;
     t.seed = o->seed;
@@ -122,6 +127,7 @@ std::function<int()> add_train(CLI::App& app) {
                                             {"loss_config", to_json(t.loss)}};
     // The reference's rotation is not written, so reference runs keep their metadata byte for byte.
     if (t.rotation != RotationVariant::BorisReference) training["rotation"] = to_string(t.rotation);
+    if (t.reduction != GradientReduction::Batched) training["reduction"] = gradient_reduction_name(t.reduction);
     f.metadata["training"] = training.dump();
     for (const char* key : {"teacher", "teacher_spec", "teacher_options"})
       if (ds.metadata.count(key)) f.metadata[std::string("data_") + key] = ds.metadata.at(key);

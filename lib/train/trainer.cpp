@@ -67,12 +67,18 @@ void check_options(const TrainOptions& o, const data::LatentDataset& ds) {
   if (o.mode != TrainMode::Rollout && o.loss.w_curl_size > 0)
     throw InputError("loss_config: \"w_curl_size\" applies to the rollout mode only");
   grad::parse_trainable_rotation(to_string(o.rotation));  // InputError for a variant without a reverse pass
+  if (o.mode != TrainMode::Rollout && o.reduction != GradientReduction::Batched)
+    throw InputError(std::string("--reduction ") + gradient_reduction_name(o.reduction) + " applies to the rollout mode only");
+  if (o.shard.size > 1 && o.reduction != GradientReduction::PerSample)
+    throw InputError("training on " + std::to_string(o.shard.size) +
+                     " ranks needs --reduction per-sample (the batched reduction's bits depend on the split)");
 }
 
 // Identity keys written only when they differ from the reference's, with the value an absent
 // key stands for (so checkpoints of reference runs made before the key existed still resume).
 const std::map<std::string, nlohmann::json>& optional_identity_defaults() {
-  static const std::map<std::string, nlohmann::json> d = {{"rotation", to_string(RotationVariant::BorisReference)}};
+  static const std::map<std::string, nlohmann::json> d = {{"rotation", to_string(RotationVariant::BorisReference)},
+                                                          {"reduction", gradient_reduction_name(GradientReduction::Batched)}};
   return d;
 }
 
@@ -84,6 +90,7 @@ nlohmann::json run_identity(const TrainOptions& o, const data::LatentDataset& ds
                       {"loss_config", to_json(o.loss)},
                       {"data_fingerprint", dataset_fingerprint(ds)}};
   if (o.rotation != RotationVariant::BorisReference) j["rotation"] = to_string(o.rotation);
+  if (o.reduction != GradientReduction::Batched) j["reduction"] = gradient_reduction_name(o.reduction);
   return j;
 }
 
@@ -151,7 +158,7 @@ double term_of(const LossResult& L, const std::string& name) {
 
 std::optional<EvalLog> open_eval_log(const Session& s) {
   const TrainOptions& o = s.o;
-  if (o.eval_log_path.empty()) return std::nullopt;
+  if (o.eval_log_path.empty() || o.shard.rank != 0) return std::nullopt;
   EvalLogSettings e;
   e.every = o.eval_every, e.path = o.eval_log_path, e.seed = o.seed, e.loss = o.loss;
   e.terms = train_terms(o);
@@ -169,18 +176,20 @@ std::optional<EvalLog> open_eval_log(const Session& s) {
 TrainResult run(Session& s, std::ostream* out) {
   const TrainOptions& o = s.o;
   const data::LatentDataset& ds = s.ds;
+  const bool writer = o.shard.rank == 0;  // the other ranks compute the same weights and write nothing
+  if (!writer) out = nullptr;
   TrainResult result;
   std::optional<EvalLog> eval_log = open_eval_log(s);
   std::optional<TrainingLog> log;
   try {
-    if (!o.log_path.empty())
+    if (!o.log_path.empty() && writer)
       log = s.state.epochs_done == 0 ? TrainingLog::create(o.log_path, log_columns(o))
                                      : TrainingLog::resume(o.log_path, log_columns(o), s.state.epochs_done);
   } catch (...) {
     if (eval_log) eval_log->discard_if_fresh();  // no partial output when the run cannot start
     throw;
   }
-  ProgressBar bar(o.progress);
+  ProgressBar bar(o.progress && writer);
   Gradients grad(s.model.config(), s.model.params());
   if (s.state.epochs_done == 0) {
     // Epoch 0: the instruments of the initial model (centers bound), the reference point of the
@@ -216,7 +225,12 @@ TrainResult run(Session& s, std::ostream* out) {
     for (size_t bi = 0; bi < batches.size(); ++bi) {
       const std::vector<Index>& rows = batches[bi];
       LossResult L;
-      if (o.mode == TrainMode::Rollout) {
+      if (o.mode == TrainMode::Rollout && o.reduction == GradientReduction::PerSample) {
+        PhiloxStream stream{o.seed, noise.calls()};
+        L = phase2_loss_and_grad_per_sample(s.model, data::rollout_batch(ds, rows), o.loss, stream, &grad, SpectralMode::Train,
+                                            o.rotation, o.shard);
+        noise = PhiloxNoise<double>(o.seed, stream.call);
+      } else if (o.mode == TrainMode::Rollout) {
         L = phase2_loss_and_grad(s.model, data::rollout_batch(ds, rows), o.loss, noise, &grad, SpectralMode::Train, o.rotation);
       } else {
         L = diffusion_loss_and_grad(s.model, data::diffusion_batch(ds, rows), o.loss, &grad, SpectralMode::Train);
@@ -265,7 +279,7 @@ TrainResult run(Session& s, std::ostream* out) {
     // resumed run drops (its epoch is beyond the checkpoint's) and writes again; the other order
     // would leave the epoch's row missing for good.
     if (log) log->append(log_row(rec, o));
-    if (!o.checkpoint_path.empty()) save_checkpoint(o.checkpoint_path, w, s.saved_config, s.adam, s.state);
+    if (!o.checkpoint_path.empty() && writer) save_checkpoint(o.checkpoint_path, w, s.saved_config, s.adam, s.state);
     if (out) print_epoch(*out, rec, o.epochs, o);
     result.epochs.push_back(std::move(rec));
   }

@@ -21,6 +21,12 @@
 // the instruments' alike: boris-reference (the reference's) or cayley or exp
 // (grad::trainable_rotation_variants()). The run's identity (checkpoints) records it when it is
 // not the reference's, as it records the loss weights (among them the optional w_curl_size).
+//
+// `reduction` per-sample (rollout mode) reduces each mini-batch's gradient with a fixed unit
+// (a sample, a Poisson point) and a fixed order, so a run on any number of ranks (`shard`, each
+// taking its block of every mini-batch) gives the same weights, bit for bit, as the single
+// process with the same reduction; the identity records it when it is not batched (the rank
+// count is not part of it: a run may resume on another number of ranks).
 #pragma once
 #include <cstdint>
 #include <iosfwd>
@@ -31,6 +37,7 @@
 
 #include "data/latent_dataset.hpp"
 #include "losses/loss_config.hpp"
+#include "losses/phase2_per_sample.hpp"
 #include "model/config.hpp"
 #include "model/params.hpp"
 #include "train/adam.hpp"
@@ -53,6 +60,14 @@ struct TrainOptions {
   AdamOptions adam;
   LossConfig loss;
   RotationVariant rotation = RotationVariant::BorisReference;  // rollout mode only
+  // How the gradient of a mini-batch is reduced (rollout mode): batched, the default and every
+  // shipped result's, or per-sample (losses/phase2_per_sample.hpp), whose weights are the same
+  // bits for every shard below.
+  GradientReduction reduction = GradientReduction::Batched;
+  // This process's share of every mini-batch (data-parallel training, e.g. one MPI rank): more
+  // than one rank needs the per-sample reduction. Every rank computes the same weights; only
+  // rank 0 writes the checkpoints, the logs and `out`.
+  Shard shard;
   Index eval_sequences = 256;  // size of the instrument subset (the first sequences)
   std::string checkpoint_path; // "" : no checkpoints
   std::string log_path;        // "" : no CSV
