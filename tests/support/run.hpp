@@ -29,16 +29,21 @@ inline std::string slurp(const std::filesystem::path& p) {
   return s.str();
 }
 
-// Runs `cwm <args>` (args are passed to the shell as written) in a scratch directory.
-inline RunResult run_cwm(const std::string& args, const std::filesystem::path& scratch) {
+// Runs a shell command line in a scratch directory's files for its output.
+inline RunResult run_command(const std::string& command, const std::filesystem::path& scratch) {
   const auto out = scratch / "stdout.txt", err = scratch / "stderr.txt";
-  const std::string cmd = cwm_binary() + " " + args + " >" + out.string() + " 2>" + err.string() + " </dev/null";
+  const std::string cmd = command + " >" + out.string() + " 2>" + err.string() + " </dev/null";
   const int status = std::system(cmd.c_str());
   RunResult r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.out = slurp(out);
   r.err = slurp(err);
   return r;
+}
+
+// Runs `cwm <args>` (args are passed to the shell as written) in a scratch directory.
+inline RunResult run_cwm(const std::string& args, const std::filesystem::path& scratch) {
+  return run_command(cwm_binary() + " " + args, scratch);
 }
 
 // A fresh scratch directory under the build tree, removed by the destructor.
