@@ -51,6 +51,31 @@ inline std::vector<Mat<double>*> trainable_tensors(WorldModelParams<double>& w, 
   return v;
 }
 
+// Along a random direction d of the trainable weights: <G, d> (the reverse-mode gradient's
+// directional derivative) and the extrapolated central difference of f(w + s d) at s = 0
+// (richardson_derivative with step 1e-4). f maps weights to the loss.
+struct WeightDirectional {
+  double reverse = 0, fd = 0;
+};
+template <class F>
+WeightDirectional weight_directional(const F& f, const WorldModelParams<double>& w, const ModelConfig& c, Gradients& G,
+                                     std::mt19937_64& rng) {
+  WorldModelParams<double> d = random_weight_direction(w, c, rng);
+  const auto dt = trainable_tensors(d, c);
+  WeightDirectional r;
+  size_t j = 0;
+  G.visit([&](const std::string&, Mat<double>& gm, const std::vector<int64_t>&) { r.reverse += (gm.array() * dt[j++]->array()).sum(); });
+  r.fd = richardson_derivative(
+      [&](double s) {
+        WorldModelParams<double> ws = w;
+        const auto wt = trainable_tensors(ws, c);
+        for (size_t t = 0; t < wt.size(); ++t) *wt[t] += s * *dt[t];
+        return f(ws);
+      },
+      1e-4);
+  return r;
+}
+
 // f(const WorldModel<T>&, const std::vector<Mat<T>>& inputs) -> T for T = double and Jet.
 template <class F>
 ::testing::AssertionResult model_gradient_agrees(const F& f, const ModelConfig& c, const WorldModelParams<double>& w,

@@ -88,19 +88,8 @@ TEST_P(Phase2Rotation, GradientAgreesWithFiniteDifferences) {
   EXPECT_NEAR(f(m.params()), L.total(), 1e-12 * std::max(1.0, std::abs(L.total())));
   double worst = 0;
   for (int dir = 0; dir < 3; ++dir) {
-    WorldModelParams<double> d = random_weight_direction(m.params(), c, rng);
-    const auto dt = trainable_tensors(d, c);
-    double rev = 0;
-    size_t j = 0;
-    G.visit([&](const std::string&, Mat<double>& gm, const std::vector<int64_t>&) { rev += (gm.array() * dt[j++]->array()).sum(); });
-    const double fd = richardson_derivative(
-        [&](double s) {
-          WorldModelParams<double> ws = m.params();
-          const auto wt = trainable_tensors(ws, c);
-          for (size_t t = 0; t < wt.size(); ++t) *wt[t] += s * *dt[t];
-          return f(ws);
-        },
-        1e-4);
+    const WeightDirectional wd = weight_directional(f, m.params(), c, G, rng);
+    const double rev = wd.reverse, fd = wd.fd;
     worst = std::max(worst, relative_difference(rev, fd));
     EXPECT_LT(relative_difference(rev, fd), 1e-6) << "direction " << dir << ": reverse " << rev << ", fd " << fd;
   }

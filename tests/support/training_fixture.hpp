@@ -19,6 +19,12 @@ inline ModelConfig small_config() {
   return c;
 }
 
+// small_config() with jumps on, as the CLI tests' config.json.
+inline const char* kSmallConfigJson =
+    R"({"latent_dim": 4, "action_dim": 2, "num_charts": 3, "d_model": 8, "dt": 0.01, "gamma_friction": 1.0,
+        "T_c": 0.1, "alpha_potential": 0.5, "beta_curl": 0.1, "gamma_risk": 0.01, "use_boris": true,
+        "use_jump": true, "n_refine_steps": 3, "jump_beta": 1.0, "min_length": 0.03})";
+
 // S sequences of T frames of the default model's teacher (seed 1) for small_config().
 inline data::LatentDataset teacher_data(Index S, Index T, double jump_probability) {
   const ModelConfig c = small_config();

@@ -16,10 +16,6 @@
 namespace cwm::test {
 namespace {
 
-const char* kConfig =
-    R"({"latent_dim": 4, "action_dim": 2, "num_charts": 3, "d_model": 8, "dt": 0.01, "gamma_friction": 1.0,
-        "T_c": 0.1, "alpha_potential": 0.5, "beta_curl": 0.1, "gamma_risk": 0.01, "use_boris": true,
-        "use_jump": true, "n_refine_steps": 3, "jump_beta": 1.0, "min_length": 0.03})";
 
 class CliTrainRanks : public ::testing::Test {
  protected:
@@ -28,7 +24,7 @@ class CliTrainRanks : public ::testing::Test {
     // The test machines run as root; Open MPI refuses that unless told.
     setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
     setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
-    std::ofstream(s / "config.json") << kConfig;
+    std::ofstream(s / "config.json") << kSmallConfigJson;
     const auto r = run_cwm("make-data --teacher 'hyperbolic-drive:alpha=0.5+harmonic:omega=2+multiplane-curl:s=2' --config " +
                                (s / "config.json") + " --sequences 20 --length 5 --seed 2 --jump-probability 0.05 --out " +
                                (s / "data.safetensors"),
