@@ -23,4 +23,19 @@ inline std::string json_excerpt(const nlohmann::json& v) {
   return text(v);
 }
 
+// Whether `v` nests at most `levels` containers deep (stops looking below that: bounded recursion).
+inline bool json_shallow(const nlohmann::json& v, int levels) {
+  if (!v.is_structured()) return true;
+  if (levels == 0) return false;
+  for (const auto& e : v)
+    if (!json_shallow(e, levels - 1)) return false;
+  return true;
+}
+
+// A value read from a file (a checkpoint's recorded options) quoted in full when it is shallow
+// (at most four levels, as the toolkit's own records are), else as json_excerpt does.
+inline std::string json_quote(const nlohmann::json& v) {
+  return json_shallow(v, 4) ? v.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) : json_excerpt(v);
+}
+
 }  // namespace cwm::io

@@ -4,6 +4,8 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "io/json_excerpt.hpp"
+
 namespace cwm::train {
 
 namespace {
@@ -108,7 +110,7 @@ void Adam::load(const io::File& f, const std::string& prefix) {
     throw InputError(f.source + ": __metadata__." + prefix + "state is not JSON");
   }
   if (!s.contains("options") || s["options"] != options_json(o_))
-    throw InputError(f.source + ": optimiser options " + (s.contains("options") ? s["options"].dump() : "?") +
+    throw InputError(f.source + ": optimiser options " + (s.contains("options") ? io::json_quote(s["options"]) : "?") +
                      " differ from this run's " + options_json(o_).dump());
   std::vector<Mat<double>> m(names_.size()), v(names_.size());
   for (size_t i = 0; i < names_.size(); ++i) {

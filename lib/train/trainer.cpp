@@ -21,6 +21,7 @@
 #include "train/eval_log.hpp"
 #include "train/progress_bar.hpp"
 #include "train/training_log.hpp"
+#include "io/json_excerpt.hpp"
 
 namespace cwm::train {
 
@@ -328,7 +329,7 @@ TrainResult resume_training(const std::string& checkpoint, const ModelConfig& c,
   for (const std::string& key : keys) {
     const nlohmann::json theirs = identity_value(k.state.run, key), value = identity_value(mine, key);
     if (theirs != value)
-      throw InputError(checkpoint + ": the checkpoint was made with " + key + " = " + (theirs.is_null() ? "?" : theirs.dump()) +
+      throw InputError(checkpoint + ": the checkpoint was made with " + key + " = " + (theirs.is_null() ? "?" : io::json_quote(theirs)) +
                        ", this run has " + value.dump());
   }
   if (k.state.epochs_done > o.epochs)
