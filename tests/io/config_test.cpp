@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/types.hpp"
+#include "io/json_excerpt.hpp"
 
 namespace cwm {
 namespace {
@@ -151,6 +152,16 @@ TEST(ConfigParse, QuotesNestedValuesBySize) {
                  "config: \"latent_dim\" must be an integer >= 1 (got an array of size 1)");
   expect_message(json{{"dt", json{{"a", 1}, {"b", 2}}}}, "config: \"dt\" must be a number (got an object of size 2)");
   expect_message(json{{"dt", "0.1"}}, "config: \"dt\" must be a number (got \"0.1\")");
+}
+
+// A checkpoint's recorded options are quoted in full when shallow, by size when deeply nested.
+TEST(ConfigParse, QuotesRecordedOptionsInFullOnlyWhenShallow) {
+  EXPECT_EQ(io::json_quote(json{{"lr", 0.001}, {"betas", json::array({0.9, 0.999})}}), "{\"betas\":[0.9,0.999],\"lr\":0.001}");
+  json deep = 1;
+  for (int i = 0; i < 1000; ++i) deep = json::array({deep});  // the initializer list copies: keep it small
+  EXPECT_EQ(io::json_quote(deep), "an array of size 1");
+  EXPECT_TRUE(io::json_shallow(json::array({json::array({1})}), 4));
+  EXPECT_FALSE(io::json_shallow(json::array({json::array({json::array({1})})}), 2));
 }
 
 TEST(ConfigParse, RejectsDimensionsBelowOne) {
