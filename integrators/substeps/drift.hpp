@@ -237,7 +237,7 @@ void drift_geodesic(Mat<T>& z, Mat<T>& p, double tau, double V_alg, Geometry g, 
   std::vector<T> zz(B), zp(B), pp(B), pn(B), th(B);
   for (Index b = 0; b < B; ++b)
     zz[b] = z.row(b).squaredNorm(), zp[b] = z.row(b).dot(p.row(b)), pp[b] = p.row(b).squaredNorm();
-  {
+  if (!scale) {
     const T *__restrict zz_ = zz.data(), *__restrict pp_ = pp.data();
     T *__restrict pn_ = pn.data(), *__restrict th_ = th.data();
     for (Index b = 0; b < B; ++b) {
@@ -247,9 +247,9 @@ void drift_geodesic(Mat<T>& z, Mat<T>& p, double tau, double V_alg, Geometry g, 
       if (V_alg > 0) speed *= detail::squash_factor(T(speed / lambda0), V_alg);  // |v| = speed / lambda
       th_[b] = speed * T(tau) / T(2);
     }
-  }
-  if (scale) {  // the flow over tau / s^2; the squash acts on the adapted velocity |v| / s^2
+  } else {  // the flow over tau / s^2; the squash acts on the adapted velocity |v| / s^2
     for (Index b = 0; b < B; ++b) {
+      pn[b] = sqrt(pp[b]);
       const T lambda0 = T(2) / (T(1) - zz[b]), s2 = (*scale)(b) * (*scale)(b);
       T speed = pn[b] / lambda0;
       if (V_alg > 0) speed *= detail::squash_factor(T(speed / lambda0 / s2), V_alg);
