@@ -32,4 +32,31 @@ std::vector<std::pair<double, double>> asymptotic_window(const std::vector<doubl
 // entry 0 is NaN (no coarser error).
 std::vector<double> halving_orders(const std::vector<double>& errors);
 
+// An order read off the asymptotic regime only. A least-squares slope over the whole window
+// (asymptotic_window) averages pre-asymptotic halvings in: BAOAB on the world model has halving
+// orders 1.18, 1.70, 3.41, 1.90, 2.00, 2.00, 2.00 and a window slope of 2.14. The settled window
+// is instead grown from the finest end of the window, one coarser point at a time, for as long as
+// every local slope in it (the halving order between neighbours) stays within `tolerance` of their
+// median; the order is the least-squares slope over it, with its standard error.
+enum class OrderStatus {
+  Asymptotic,     // a settled window of at least min_points points, order above 1/2
+  NotConverging,  // settled, but the error does not fall (order <= 1/2): no order to report
+  Unsettled,      // the finest local slopes already disagree (a non-monotone or kinked curve)
+  TooFewPoints,   // fewer than min_points errors in the window
+};
+const char* to_string(OrderStatus s);
+
+struct SettledOrder {
+  OrderStatus status = OrderStatus::TooFewPoints;
+  double order = 0, order_se = 0;  // NaN unless Asymptotic
+  double h_min = 0, h_max = 0;     // the settled window's finest and coarsest step (NaN if none)
+  std::size_t points = 0;          // points in the settled window
+  bool reported() const { return status == OrderStatus::Asymptotic; }
+};
+
+// Over the points (x = step size, y = error) with x <= x_max and y > floor, in the order given
+// (coarsest first); tolerance on the halving orders (0.1 in the studies), min_points >= 3.
+SettledOrder settled_order(const std::vector<double>& x, const std::vector<double>& y, double x_max, double floor,
+                           double tolerance = 0.1, std::size_t min_points = 3);
+
 }  // namespace cwm::study

@@ -52,5 +52,60 @@ TEST(StudyFit, LogLogFitAndWindowAndHalvingOrders) {
   for (size_t k = 1; k < o.size(); ++k) EXPECT_NEAR(o[k], 3.0, 1e-12);
 }
 
+// Errors with the halving orders given (coarsest first), starting at e0 on h = 2^-1, 2^-2, ...
+void halving_curve(const std::vector<double>& orders, std::vector<double>& h, std::vector<double>& e) {
+  h = {0.5}, e = {1.0};
+  for (double q : orders) h.push_back(h.back() / 2), e.push_back(e.back() / std::exp2(q));
+}
+
+TEST(StudyFit, SettledOrderSkipsThePreAsymptoticHalvings) {
+  // BAOAB on the world model (issue 15): the window slope is pulled to 2.14 by 3.41; the settled
+  // window is the finest four halvings (1.92 lies within 0.1 of their median 2.00).
+  std::vector<double> h, e;
+  halving_curve({1.18, 1.70, 3.41, 1.92, 2.00, 2.00, 2.00}, h, e);
+  const SettledOrder s = settled_order(h, e, 1.0, 0.0);
+  ASSERT_EQ(s.status, OrderStatus::Asymptotic);
+  EXPECT_EQ(s.points, 5u);
+  EXPECT_DOUBLE_EQ(s.h_min, h.back());
+  EXPECT_DOUBLE_EQ(s.h_max, h[3]);
+  EXPECT_NEAR(s.order, 1.98, 0.03);
+  EXPECT_GT(s.order_se, 0.0);
+  EXPECT_LT(s.order_se, 0.05);
+  // The least-squares slope over every point is what the study used to report.
+  EXPECT_GT(log_log_fit(h, e).slope, 2.1);
+}
+
+TEST(StudyFit, SettledOrderIsExactOnAPowerLaw) {
+  std::vector<double> h, e;
+  halving_curve({2, 2, 2, 2, 2}, h, e);
+  const SettledOrder s = settled_order(h, e, 1.0, 0.0);
+  ASSERT_TRUE(s.reported());
+  EXPECT_EQ(s.points, h.size());
+  EXPECT_NEAR(s.order, 2.0, 1e-12);
+  // x_max and the floor cut the window before the settling does.
+  const SettledOrder cut = settled_order(h, e, 0.125, e[5] * 1.5);
+  EXPECT_EQ(cut.points, 3u);  // h = 0.125, 0.0625 and 0.03125; 0.015625 lies under the floor
+  EXPECT_DOUBLE_EQ(cut.h_max, 0.125);
+  EXPECT_DOUBLE_EQ(cut.h_min, 0.03125);
+}
+
+TEST(StudyFit, SettledOrderRefusesNonMonotoneAndGrowingErrors) {
+  std::vector<double> h, e;
+  // The seed preset on the world model: falls, then rises; no order, not "1.05".
+  halving_curve({1.5, 1.2, 0.4, -0.6, -1.0}, h, e);
+  EXPECT_EQ(settled_order(h, e, 1.0, 0.0).status, OrderStatus::Unsettled);
+  EXPECT_TRUE(std::isnan(settled_order(h, e, 1.0, 0.0).order));
+  // An error that grows like 1/h settles at order -1: not converging, and no order reported.
+  halving_curve({-1, -1, -1, -1}, h, e);
+  const SettledOrder g = settled_order(h, e, 1.0, 0.0);
+  EXPECT_EQ(g.status, OrderStatus::NotConverging);
+  EXPECT_FALSE(g.reported());
+  EXPECT_TRUE(std::isnan(g.order));
+  EXPECT_EQ(g.points, 5u);
+  // Two points are not a window.
+  EXPECT_EQ(settled_order({0.5, 0.25}, {1.0, 0.25}, 1.0, 0.0).status, OrderStatus::TooFewPoints);
+  EXPECT_STREQ(to_string(OrderStatus::Unsettled), "unsettled");
+}
+
 }  // namespace
 }  // namespace cwm::study
