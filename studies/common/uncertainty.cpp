@@ -1,6 +1,7 @@
 // Replica intervals and uncertainty-aware formatting (uncertainty.hpp).
 #include "common/uncertainty.hpp"
 
+#include <boost/math/distributions/normal.hpp>
 #include <boost/math/distributions/students_t.hpp>
 #include <algorithm>
 #include <cmath>
@@ -22,6 +23,22 @@ MeanInterval replica_interval(const std::vector<double>& v, double level) {
   const boost::math::students_t t(double(v.size() - 1));
   const double q = boost::math::quantile(t, 0.5 + level / 2);
   r.lo = r.mean - q * r.se, r.hi = r.mean + q * r.se;
+  return r;
+}
+
+ProportionInterval wilson_interval(long successes, long trials, double level) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  ProportionInterval r{nan, nan, nan, successes, trials};
+  if (trials <= 0 || successes < 0 || successes > trials) return r;
+  const double n = double(trials), p = double(successes) / n;
+  const double z = boost::math::quantile(boost::math::normal(), 0.5 + level / 2);
+  const double z2 = z * z, denom = 1 + z2 / n;
+  const double centre = (p + z2 / (2 * n)) / denom;
+  const double half = z / denom * std::sqrt(p * (1 - p) / n + z2 / (4 * n * n));
+  r.fraction = p;
+  // At 0 and n successes the bound is exact in closed form; clamping removes the rounding.
+  r.lo = successes == 0 ? 0.0 : std::max(0.0, centre - half);
+  r.hi = successes == trials ? 1.0 : std::min(1.0, centre + half);
   return r;
 }
 
@@ -68,6 +85,21 @@ std::string format_with_error(double value, double se, int fallback_digits) {
     std::snprintf(buf, sizeof buf, "%.*e ± %.*e", mant, value, sig - 1, se);
   }
   return buf;
+}
+
+std::string format_concise(double value, double se, int fallback_digits) {
+  if (std::isfinite(value) && se > 0 && std::isfinite(se)) {
+    const int decimals = -error_last_digit(se);
+    if (decimals >= 1 && decimals <= 9) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.*f(%.0f)", decimals, value, std::round(se * std::pow(10.0, decimals)));
+      return buf;
+    }
+  }
+  std::string text = format_with_error(value, se, fallback_digits);
+  const std::string pm = "\u00b1";
+  for (std::size_t at = text.find("±"); at != std::string::npos; at = text.find("±")) text.replace(at, std::string("±").size(), "+-");
+  return text;
 }
 
 }  // namespace cwm::study
