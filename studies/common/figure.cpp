@@ -100,7 +100,9 @@ struct PreparedSeries {
 PreparedSeries prepare(const Figure& fig, const Series& s, size_t index, const fs::path& tmp) {
   const std::string name = "series " + std::to_string(index + 1) + (s.title.empty() ? "" : " '" + s.title + "'");
   CsvTable t = CsvTable::read(s.csv);
-  for (const std::string* col : {&s.x, &s.y, &s.y_error})
+  if (s.y_low.empty() != s.y_high.empty() || (!s.y_low.empty() && !s.y_error.empty()))
+    throw InputError("figure '" + fig.title + "' " + name + ": give an interval's two ends, or a symmetric error, not both");
+  for (const std::string* col : {&s.x, &s.y, &s.y_error, &s.y_low, &s.y_high})
     if (!col->empty() && !t.has_column(*col))
       throw InputError("figure '" + fig.title + "' " + name + ": " + s.csv.string() + " has no column '" + *col + "'");
   for (const auto& [col, value] : s.where) {
@@ -186,8 +188,9 @@ std::string gnuplot_script(const Figure& fig, const PlotInputs& in, const std::s
     const Series& s = fig.series[i];
     if (i) g << ", \\\n     ";
     g << gq(in.data_files[i].string()) << " using (column(\"" << s.x << "\")):(column(\"" << s.y << "\"))";
-    const bool err = !s.y_error.empty();
-    if (err) g << ":(column(\"" << s.y_error << "\"))";
+    const bool err = !s.y_error.empty() || !s.y_low.empty();
+    if (!s.y_error.empty()) g << ":(column(\"" << s.y_error << "\"))";
+    if (!s.y_low.empty()) g << ":(column(\"" << s.y_low << "\")):(column(\"" << s.y_high << "\"))";
     // distinct_markers: a marker and a dash pattern per series besides the colour, so no two
     // series look alike even where gnuplot's eight colours repeat or the print is grey.
     static constexpr int kMarkers[] = {7, 5, 9, 11, 13, 15, 1, 2, 3, 4, 6, 8, 10, 12, 14};

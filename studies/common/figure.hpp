@@ -32,6 +32,10 @@ struct Series {
   std::string y_error;           // optional column of symmetric error bars
   std::string title;             // legend entry ("" = no entry)
   Style style = Style::linespoints;
+  // Optional columns of an interval's ends (both or neither; not with y_error), drawn as error
+  // bars: the Wilson intervals of a fraction are not symmetric about it. Last, so that the
+  // aggregate initialisations above keep their meaning.
+  std::string y_low = {}, y_high = {};  // initialisers: no -Wmissing-field-initializers at the old call sites
 };
 
 // The line y = y0 (x / x0)^slope over the x range of the data (dashed grey), the usual
@@ -50,7 +54,9 @@ struct Figure {
   std::vector<Series> series;
   std::vector<ReferenceSlope> slopes;
   std::string key = "top left";  // gnuplot `set key` placement
-  bool distinct_markers = false;  // each series its own marker and dash pattern, not only its colour
+  // Each series its own marker and dash pattern besides its colour (gnuplot's eight colours
+  // repeat within a plot of more series, and vanish in grey print). On for every figure.
+  bool distinct_markers = true;
 };
 
 struct RenderedFigure {

@@ -76,6 +76,31 @@ TEST(StudyFigure, ScriptReadsColumnsByName) {
   EXPECT_NE(s.find("'-' binary record=2 format='%float64' using 1:2 with lines"), std::string::npos) << s;
   EXPECT_NE(s.find("set logscale x\nset format x '10^{%L}'"), std::string::npos) << s;  // 3 decades
   EXPECT_NE(s.find("set logscale y\nset format y '%g'"), std::string::npos) << s;       // half a decade
+  // Every series has its own marker and dash besides its colour.
+  EXPECT_NE(s.find("pt 7 ps 0.8 lw 1.5 lt 1 dt 1"), std::string::npos) << s;
+  EXPECT_NE(s.find("pt 5 ps 0.8 lw 1.5 lt 2 dt 2"), std::string::npos) << s;
+}
+
+TEST(StudyFigure, AsymmetricIntervalsAreDrawnFromTheirTwoColumns) {
+  const fs::path csv = "/data/errors.csv";
+  Figure f = convergence_figure(csv);
+  f.series[0].where.clear();
+  f.series[0].y_error.clear();
+  f.series[0].y_low = "lo", f.series[0].y_high = "hi";
+  const PlotInputs in{{csv, "/tmp/filtered.csv"}, {"record=2 format='%float64'", "record=2"}, 3.0, 0.5};
+  const std::string s = gnuplot_script(f, in, "svg", "/out/x.svg");
+  EXPECT_NE(s.find("using (column(\"h\")):(column(\"error\")):(column(\"lo\")):(column(\"hi\")) with yerrorlines"),
+            std::string::npos)
+      << s;
+  // One end alone, or an interval with a symmetric error too, is refused before gnuplot runs.
+  ScratchDir dir;
+  Figure one = convergence_figure(write_errors_csv(dir.path()));
+  one.series[1].y_low = "error";
+  EXPECT_THROW(render(one, dir.path() / "bad"), InputError);
+  Figure both = convergence_figure(write_errors_csv(dir.path()));
+  both.series[0].y_low = "error", both.series[0].y_high = "error";
+  EXPECT_THROW(render(both, dir.path() / "bad"), InputError);
+  EXPECT_FALSE(fs::exists(dir.path() / "bad.png"));
 }
 
 TEST(StudyFigure, MissingColumnsAndEmptySelectionsAreInputErrors) {
