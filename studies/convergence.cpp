@@ -51,6 +51,7 @@
 #include "common/strong_error.hpp"
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
+#include "common/uncertainty.hpp"
 #include "common/work_precision.hpp"
 #include "integrators/fields/field_spec.hpp"
 #include "integrators/fits/model_targets.hpp"
@@ -111,6 +112,7 @@ struct Config {
   double rtol = 1e-12, atol = 1e-13; // reference tolerances (cvode-adams; arkode-erk checks it)
   double fit_h_max = 0.0625;         // slopes fitted over h <= fit_h_max ...
   double fit_floor_factor = 30;      // ... and errors above this multiple of the reference floor
+  double settle_tolerance = 0.1;     // the settled window's halving orders agree to this (fit.hpp settled_order)
   std::string models;                // default: every model of results/model/models.json
   int wm_chart = -1;                 // fixed chart weights: uniform (-1) or one-hot
   double wm_action = 0.5;            // fixed action, every component
@@ -142,6 +144,7 @@ struct Config {
         .constant("check_solver", "arkode-erk")
         .value("fit_h_max", fit_h_max)
         .value("fit_floor_factor", fit_floor_factor)
+        .value("settle_tolerance", settle_tolerance)
         .models("models", models)
         .option("wm_chart", wm_chart, "world model's fixed chart: -1 uniform weights, else one-hot")
         .option("wm_action", wm_action, "world model's fixed action (every component)")
@@ -269,6 +272,7 @@ struct OrderRow {
   Variant var;
   double order_lsq = 0, order_finest = 0, error_finest = 0, error_coarsest = 0;
   int fit_points = 0;
+  SettledOrder settled = {};  // the order over the asymptotic (settled) window, what the tables report
 };
 
 // ---- figures ----
@@ -463,6 +467,7 @@ int main(int argc, char** argv) {
         OrderRow o{cfg.fields[f].key, it.var.label(), kSystems[s].name, it.var};
         std::vector<std::pair<double, double>> pts;
         double prev = std::nan("");
+        std::vector<double> hs, es;
         const double floor = std::max(r.floor, 1e-15) * cfg.fit_floor_factor;
         for (size_t j = 0; j < runs[i].z.size(); ++j) {
           const int k = cfg.k_min + int(j);
@@ -474,6 +479,7 @@ int main(int argc, char** argv) {
                     to_string(it.var.v.factors), it.var.is_default, o.system, k, h, std::lround(t_end_of(f) / h), e, ev,
                     local});
           if (h <= cfg.fit_h_max * (1 + 1e-12) && e > floor) pts.emplace_back(std::log2(h), std::log2(e));
+          hs.push_back(h), es.push_back(e);
           if (j == 0) o.error_coarsest = e;
           o.error_finest = e;
           o.order_finest = local;
@@ -481,6 +487,7 @@ int main(int argc, char** argv) {
         }
         o.order_lsq = fit_line(pts).slope;
         o.fit_points = int(pts.size());
+        o.settled = settled_order(hs, es, cfg.fit_h_max, floor, cfg.settle_tolerance);
         orders.push_back(o);
       }
     }
@@ -500,13 +507,15 @@ int main(int argc, char** argv) {
     }
     CsvWriter ocsv(out.path("orders.csv"), header,
                    {"field", "config", "preset", "drift", "rotation", "factors", "default", "system", "order_lsq",
-                    "order_finest", "fit_points", "error_coarsest", "error_finest", "converges_to", "nearest",
+                    "order_finest", "fit_points", "order", "order_se", "order_status", "window_h_min",
+                    "window_h_max", "window_points", "error_coarsest", "error_finest", "converges_to", "nearest",
                     "is_nearest"});
     for (const OrderRow& o : orders) {
       const std::string lim = converges_to.at({o.field, o.config}), near = nearest.at({o.field, o.config});
       ocsv.row({o.field, o.config, o.var.preset, to_string(o.var.v.drift), to_string(o.var.v.rotation),
                 to_string(o.var.v.factors), o.var.is_default, o.system, o.order_lsq, o.order_finest, o.fit_points,
-                o.error_coarsest, o.error_finest, lim, near, near == o.system});
+                o.settled.order, o.settled.order_se, to_string(o.settled.status), o.settled.h_min, o.settled.h_max,
+                Index(o.settled.points), o.error_coarsest, o.error_finest, lim, near, near == o.system});
     }
     ocsv.close();
 
@@ -574,6 +583,18 @@ int main(int argc, char** argv) {
         if (o.field == field && o.config == config && o.system == system) return o.order_lsq;
       return std::nan("");
     };
+    // The order over the settled window (fit.hpp): what the tables and the summary report.
+    auto settled_of = [&](const std::string& field, const std::string& config, const std::string& system) {
+      for (const OrderRow& o : orders)
+        if (o.field == field && o.config == config && o.system == system) return o.settled;
+      return SettledOrder{};
+    };
+    // A table cell: the order with its standard error in units of the last digit, "2.0001(3)", or
+    // why there is none (unsettled, not-converging, too-few-points).
+    auto order_cell = [&](const std::string& field, const std::string& config, const std::string& system) -> Cell {
+      const SettledOrder o = settled_of(field, config, system);
+      return o.reported() ? format_concise(o.order, o.order_se) : std::string(to_string(o.status));
+    };
     auto limit_of = [&](const std::string& config) {
       // The system the configuration converges to on the analytic fields (unanimous, else "mixed").
       std::string lim;
@@ -623,7 +644,7 @@ int main(int argc, char** argv) {
         std::vector<Cell> row = {c, lim == "none" ? "none (nearest: " + shown_system("harmonic", c, lim) + ")" : lim};
         for (const FieldCase& fc : cfg.fields) {
           const auto it = converges_to.find({fc.key, c});
-          row.push_back(it == converges_to.end() ? std::nan("") : order_of(fc.key, c, shown_system(fc.key, c, lim)));
+          row.push_back(it == converges_to.end() ? Cell(std::nan("")) : order_cell(fc.key, c, shown_system(fc.key, c, lim)));
         }
         t.row(row);
       }
@@ -640,7 +661,7 @@ int main(int argc, char** argv) {
         const std::string lim = limit_of(c);
         std::vector<Cell> row = {c, lim == "none" ? "none (nearest: " + shown_system("curl_one", c, lim) + ")" : lim};
         for (size_t f = 0; f < nf; ++f)
-          if (fields[f]->has_curl()) row.push_back(order_of(cfg.fields[f].key, c, shown_system(cfg.fields[f].key, c, lim)));
+          if (fields[f]->has_curl()) row.push_back(order_cell(cfg.fields[f].key, c, shown_system(cfg.fields[f].key, c, lim)));
         t.row(row);
       }
       t.close();
@@ -656,7 +677,38 @@ int main(int argc, char** argv) {
         if (o.field == field && o.config == config && o.system == system) return o.error_finest;
       return std::nan("");
     };
-    // Median order of a configuration against a system over the analytic fields.
+    // Median settled order of a configuration against a system over the analytic fields, with the
+    // largest standard error among the fields' orders (NaN where no field has a settled order).
+    struct Median {
+      double order = std::nan(""), se_max = std::nan("");
+    };
+    auto median_settled = [&](const std::string& config, const std::string& system) {
+      std::vector<double> v;
+      Median m;
+      for (const FieldCase& fc : cfg.fields)
+        if (!fc.world_model) {
+          const SettledOrder o = settled_of(fc.key, config, system);
+          if (!o.reported()) continue;
+          v.push_back(o.order);
+          m.se_max = std::isnan(m.se_max) ? o.order_se : std::max(m.se_max, o.order_se);
+        }
+      if (v.empty()) return m;
+      std::sort(v.begin(), v.end());
+      m.order = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+      return m;
+    };
+    // An order key printed to the digits its error supports, and its error as key_se.
+    auto add_order = [](auto& to, const std::string& key, double order, double se, const std::string& what) {
+      to.add(key, order, what, supported_digits(order, se));
+      to.add(key + "_se", se, "standard error of " + key + " (largest over the fields for a median)", 2);
+    };
+    auto add_median = [&](const std::string& key, const std::string& config, const std::string& system,
+                          const std::string& what) {
+      const Median m = median_settled(config, system);
+      add_order(sum, key, m.order, m.se_max, what);
+    };
+    // Median least-squares slope of a configuration against a system over the analytic fields
+    // (for systems it does not converge to: the slope only says that the error does not fall).
     auto median_order = [&](const std::string& config, const std::string& system) {
       std::vector<double> v;
       for (const FieldCase& fc : cfg.fields)
@@ -689,6 +741,8 @@ int main(int argc, char** argv) {
     sum.add("atol", cfg.atol, "absolute tolerance of the references", 2);
     sum.add("fit_h_max", cfg.fit_h_max, "slopes are fitted over h up to this", 3);
     sum.add("fit_floor_factor", cfg.fit_floor_factor, "slopes use errors above this multiple of the reference floor", 3);
+    sum.add("settle_tolerance", cfg.settle_tolerance,
+            "the settled window's halving orders lie within this of their median (fit.hpp settled_order)", 3);
     sum.add("h_finest", std::ldexp(1.0, -kmax), "finest step on the analytic fields", 3);
     sum.add("k_finest", kmax, "finest step exponent k (h = 2^-k) on the analytic fields", 3);
     for (const std::string& p : {std::string("BAOAB"), std::string("ABOBA"), std::string("OBABO"), std::string("BABO"),
@@ -696,11 +750,13 @@ int main(int argc, char** argv) {
       std::string key = p;
       std::replace(key.begin(), key.end(), '-', '_');
       std::transform(key.begin(), key.end(), key.begin(), [](unsigned char c) { return std::tolower(c); });
-      sum.add(key + "_order", median_order(p, "hamiltonian"),
-              p + ": median least-squares order against the Hamiltonian model over the analytic fields", 3);
+      add_median(key + "_order", p, "hamiltonian",
+                 p + ": median settled-window order against the Hamiltonian model over the analytic fields");
     }
-    sum.add("vv_frictionless_order", median_order("VV", "hamiltonian-frictionless"),
-            "VV: median least-squares order against the frictionless Hamiltonian model", 3);
+    sum.add("vv_slope", median_order("VV", "hamiltonian"),
+            "VV: median least-squares slope against the Hamiltonian model with friction, which it does not converge to", 3);
+    add_median("vv_frictionless_order", "VV", "hamiltonian-frictionless",
+               "VV: median settled-window order against the frictionless Hamiltonian model");
     sum.add("seed_limit", limit_of("seed"), "the system the seed preset converges to (analytic fields)");
     // The seed step with the reference factors: the error against its nearest system is smallest at
     // some h and grows like 1/h below it (the O(1e-5) epsilons of every step accumulate).
@@ -746,22 +802,25 @@ int main(int argc, char** argv) {
       return std::nan("");
     }(), "seed (reference factors): harmonic-field error at the coarsest h against the stated model x1.5", 3);
     sum.add("seed_exact_limit", limit_of(seed_exact), "the system the seed preset with exact factors converges to");
-    sum.add("seed_exact_order", median_order(seed_exact, limit_of(seed_exact)),
-            "seed with exact factors: median order against the system it converges to", 3);
+    add_median("seed_exact_order", seed_exact, limit_of(seed_exact),
+               "seed with exact factors: median settled-window order against the system it converges to");
     sum.add("seed_exact_order_unscaled", median_order(seed_exact, "stated"),
             "seed with exact factors: median slope against the unscaled stated model", 3);
     sum.add("seed_exact_error_unscaled", err_of("harmonic", seed_exact, "stated"),
             "seed with exact factors: harmonic-field error at the finest h against the unscaled stated model", 3);
     sum.add("seed_geodesic_limit", limit_of(seed_geo), "the system seed with the geodesic drift converges to");
-    sum.add("seed_geodesic_order", median_order(seed_geo, limit_of(seed_geo)),
-            "seed with the geodesic drift and exact factors: median order against its limit", 3);
+    add_median("seed_geodesic_order", seed_geo, limit_of(seed_geo),
+               "seed with the geodesic drift and exact factors: median settled-window order against its limit");
     sum.add("baoab_seed_drift_limit", limit_of(baoab_seed_drift), "the system BAOAB with the seed drift converges to");
-    sum.add("baoab_seed_drift_order", median_order(baoab_seed_drift, limit_of(baoab_seed_drift)),
-            "BAOAB with the seed drift: median order against its limit", 3);
+    add_median("baoab_seed_drift_order", baoab_seed_drift, limit_of(baoab_seed_drift),
+               "BAOAB with the seed drift: median settled-window order against its limit");
     sum.add("baoab_seed_drift_order_hamiltonian", median_order(baoab_seed_drift, "hamiltonian"),
             "BAOAB with the seed drift: median slope against the Hamiltonian model", 3);
-    sum.add("baoab_naive_order_curl", o_of("curl_multi", baoab_naive, "hamiltonian"),
-            "BAOAB with the naive rotation: order on the multi-plane curl field", 3);
+    {
+      const SettledOrder o = settled_of("curl_multi", baoab_naive, "hamiltonian");
+      add_order(sum, "baoab_naive_order_curl", o.order, o.order_se,
+                "BAOAB with the naive rotation: settled-window order on the multi-plane curl field");
+    }
     // Per world model (model_outputs.hpp: the default keeps its keys).
     sum.add("models", Index(models.size()), "world models the study ran on");
     for (size_t wf = 0; wf < nf; ++wf) {
@@ -782,16 +841,32 @@ int main(int argc, char** argv) {
         ws.add("wm_own_curl_h", 0.1 / rate, "the h at which the model's own curl turns p by 0.1 rad per step", 3);
         ws.add("wm_own_curl_angle_dt", rate * mc.dt, "rotation angle per step at the model's own beta_curl and dt", 3);
       }
-      ws.add("baoab_wm_order", o_of(fc.key, "BAOAB", "hamiltonian"),
-             "BAOAB: least-squares order against the Hamiltonian model on the world model", 3);
+      {
+        // The settled window's order, and beside it the least-squares slope over the whole fit
+        // window that the study reported before (2.14 for the default: pre-asymptotic halvings).
+        const SettledOrder o = settled_of(fc.key, "BAOAB", "hamiltonian");
+        add_order(ws, "baoab_wm_order", o.order, o.order_se,
+                  "BAOAB: settled-window order against the Hamiltonian model on the world model");
+        ws.add("baoab_wm_order_status", std::string(to_string(o.status)), "BAOAB on the world model: the order's status");
+        ws.add("baoab_wm_window_h_min", o.h_min, "BAOAB on the world model: finest h of the settled window", 3);
+        ws.add("baoab_wm_window_h_max", o.h_max, "BAOAB on the world model: coarsest h of the settled window", 3);
+        ws.add("baoab_wm_order_lsq", o_of(fc.key, "BAOAB", "hamiltonian"),
+               "BAOAB on the world model: least-squares slope over the whole fit window (h <= fit_h_max)", 3);
+        const SettledOrder so = settled_of(fc.key, "seed", shown_system(fc.key, "seed", converges_to.at({fc.key, "seed"})));
+        ws.add("seed_wm_order_status", std::string(to_string(so.status)),
+               "seed (reference factors) on the world model: the order's status against its nearest system");
+      }
       ws.add("seed_wm_error_finest_stated_scaled", err_of(fc.key, "seed", "stated-force1.5"),
              "seed: world-model error at the finest h against the stated model with force x1.5", 3);
       const auto [wh, we, wo] = seed_curve(fc.key);
       ws.add("seed_wm_best_h", wh, "seed (reference factors), world model: the h of the smallest error", 3);
       ws.add("seed_wm_best_error", we, "seed (reference factors), world model: the smallest error over h", 3);
       ws.add("seed_wm_finest_halving_order", wo, "seed (reference factors), world model: order of the finest halving", 3);
-      ws.add("baoab_naive_order_wm", o_of(fc.key, baoab_naive, "hamiltonian"),
-             "BAOAB with the naive rotation: order on the world model", 3);
+      {
+        const SettledOrder o = settled_of(fc.key, baoab_naive, "hamiltonian");
+        add_order(ws, "baoab_naive_order_wm", o.order, o.order_se,
+                  "BAOAB with the naive rotation: settled-window order on the world model");
+      }
     }
     double floor_max = 0;
     for (size_t f = 0; f < nf; ++f)

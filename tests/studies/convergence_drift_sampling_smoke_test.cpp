@@ -44,7 +44,7 @@ const std::vector<StudyCase>& cases() {
         "table_models.csv"},
        {"presets_harmonic", "presets_world_model", "seed_systems", "drifts_hamiltonian", "drifts_stated",
         "rotations_curl_multi", "rotations_world_model"},
-       {"baoab_order", "aboba_order", "obabo_order", "babo_order", "vv_order", "baoab_strang_order", "baoab_wm_order",
+       {"baoab_order", "aboba_order", "obabo_order", "babo_order", "vv_slope", "baoab_strang_order", "baoab_wm_order_lsq",
         "seed_exact_order", "seed_geodesic_order", "baoab_seed_drift_order", "baoab_naive_order_curl",
         "seed_best_error", "reference_floor"},
        {{"orders.csv", "world_model"}, {"errors.csv", "world_model"}, {"table_orders.csv", ""}},
@@ -122,6 +122,26 @@ TEST_P(S2Smoke, QuickRunWritesFilesWithFiniteHeadlinesAndIsThreadIndependent) {
     double v = 0;
     ASSERT_TRUE(cwm::study::parse_double(values[k], v)) << c.name << ": " << k << " = '" << values[k] << "'";
     EXPECT_TRUE(std::isfinite(v)) << c.name << ": " << k << " = " << values[k];
+  }
+
+  if (c.name == "convergence") {
+    // An order is reported only over a settled window, with its standard error and window;
+    // otherwise the row says why not, and the order is NaN.
+    const CsvTable orders = CsvTable::read(one / "orders.csv");
+    const std::vector<std::string> status = orders.strings("order_status");
+    const std::vector<double> order = orders.numbers("order"), se = orders.numbers("order_se");
+    const std::vector<double> h_min = orders.numbers("window_h_min"), h_max = orders.numbers("window_h_max");
+    size_t asymptotic = 0;
+    for (size_t r = 0; r < status.size(); ++r) {
+      const bool reported = status[r] == "asymptotic";
+      asymptotic += reported;
+      EXPECT_EQ(std::isfinite(order[r]), reported) << "orders.csv row " << r << ": " << status[r];
+      if (reported) {
+        EXPECT_TRUE(se[r] >= 0 && h_min[r] <= h_max[r]) << "orders.csv row " << r;
+      }
+    }
+    EXPECT_GT(asymptotic, 0u);
+    EXPECT_EQ(values["vv_order"], "nan") << "VV does not converge to the model with friction: no order";
   }
 
   // Every listed world model (at least two) has its fields, keys and figures. table_orders.csv
