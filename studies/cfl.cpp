@@ -41,6 +41,7 @@
 #include "common/provenance.hpp"
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
+#include "common/uncertainty.hpp"
 #include "integrators/schemes/integrate.hpp"
 #include "random/noise.hpp"
 #include "integrators/substeps/squash.hpp"
@@ -318,11 +319,17 @@ int main(int argc, char** argv) {
           throw std::runtime_error("the recomputed drift differs from the library's by " + format_double(r.recompute_diff) +
                                    ": the clamp classification would not describe the library's step");
 
+    // A fraction of the batch's trajectories with its 95 % Wilson interval: the fractions are
+    // sums of 1 / batch, so the count is exact after rounding.
+    auto wilson_of = [&](double fraction) {
+      return wilson_interval(std::lround(fraction * double(cfg.batch)), long(cfg.batch));
+    };
     CsvWriter w(out.path("cells.csv"), header,
                 {"model", "h", "min_length", "r0", "bounds", "F_on", "V_on", "cf_on", "F_max", "V_alg", "cf_max", "frac_blow_up",
                  "frac_left_ball", "frac_boundary", "frac_clamped", "clamp_events", "max_radius", "boundary_gap",
                  "max_step_over_l", "max_hyp_step_over_l", "max_kick_over_F_max", "max_speed_over_V_alg",
-                 "trajectories", "steps"});
+                 "trajectories", "steps", "frac_blow_up_lo", "frac_blow_up_hi", "frac_left_ball_lo",
+                 "frac_left_ball_hi", "frac_boundary_lo", "frac_boundary_hi", "frac_clamped_lo", "frac_clamped_hi"});
     for (size_t k = 0; k < nmod; ++k)
       for (size_t i = 0; i < nc; ++i) {
         const ModelConfig& mc = wms[k].config();
@@ -332,7 +339,9 @@ int main(int argc, char** argv) {
         const CellResult& r = all_results[k][i];
         w.row({models[k].name, c.h, c.l, c.r0, on.name(), on.F, on.V, on.C, cfl.F_max, cfl.V_alg, cfl.cf_max, r.blow_up, r.left, r.boundary,
                r.clamped, r.clamp_events, r.max_radius, 1.0 - r.max_radius, r.max_step_euclid / c.l, r.max_step_hyp / c.l, r.max_kick_ratio,
-               r.max_speed_ratio, cfg.batch, cfg.steps});
+               r.max_speed_ratio, cfg.batch, cfg.steps, wilson_of(r.blow_up).lo, wilson_of(r.blow_up).hi,
+               wilson_of(r.left).lo, wilson_of(r.left).hi, wilson_of(r.boundary).lo, wilson_of(r.boundary).hi,
+               wilson_of(r.clamped).lo, wilson_of(r.clamped).hi});
       }
     w.close();
 
@@ -367,12 +376,18 @@ int main(int argc, char** argv) {
       };
       sum.add("model_dt", mc.dt, "the model's step h");
       sum.add("model_min_length", mc.min_length, "the model's min_length");
-      sum.add("blow_up_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.blow_up; }),
-              "largest fraction of blown-up trajectories in any cell, any subset of bounds");
-      sum.add("left_ball_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.left; }),
-              "largest fraction of trajectories whose drift lands at |z| >= 1, any cell and subset");
-      sum.add("boundary_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.boundary; }),
-              "largest fraction of trajectories reaching within 1e-6 of the boundary, any cell and subset");
+      // The worst cell's fraction, and the upper end of its 95 % Wilson interval: 0 of 64
+      // trajectories bounds the cell's probability only by 0.057, not by 0.
+      auto add_worst = [&](const std::string& key, double fraction, const std::string& what) {
+        sum.add(key, fraction, what);
+        sum.add(key + "_hi", wilson_of(fraction).hi, "95 % Wilson upper end of " + key + " (one cell's batch)", 2);
+      };
+      add_worst("blow_up_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.blow_up; }),
+                "largest fraction of blown-up trajectories in any cell, any subset of bounds");
+      add_worst("left_ball_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.left; }),
+                "largest fraction of trajectories whose drift lands at |z| >= 1, any cell and subset");
+      add_worst("boundary_max", worst(-1, [](const GridCell&, const CellResult& r) { return r.boundary; }),
+                "largest fraction of trajectories reaching within 1e-6 of the boundary, any cell and subset");
       auto gap = [](const GridCell&, const CellResult& r) { return -(1.0 - r.max_radius); };
       sum.add("boundary_gap_min", -worst(-1, gap), "smallest 1 - |z| of any drift before the projection, any cell and subset");
       double gap_v_on = 1, gap_v_off = 1;
@@ -398,9 +413,14 @@ int main(int argc, char** argv) {
       // Clamp fractions at the probe cells the paper quotes.
       const double l0 = mc.min_length;
       auto probe = [&](const std::string& key, double h, double r0, int mask, const std::string& what) {
-        if (const CellResult* c = find(h, l0, r0, mask))
-          sum.add(key, c->clamped, "fraction clamped, " + what + " (h " + short_text(h) + ", min_length " +
-                                       short_text(l0) + ", r0 " + short_text(r0) + ")");
+        if (const CellResult* c = find(h, l0, r0, mask)) {
+          const std::string where = what + " (h " + short_text(h) + ", min_length " + short_text(l0) + ", r0 " +
+                                    short_text(r0) + ")";
+          const ProportionInterval ci = wilson_of(c->clamped);
+          sum.add(key, c->clamped, "fraction clamped, " + where);
+          sum.add(key + "_lo", ci.lo, "95 % Wilson interval of " + key + ", lower end", 2);
+          sum.add(key + "_hi", ci.hi, "95 % Wilson interval of " + key + ", upper end", 2);
+        }
       };
       const double h_big = cfg.dts.back(), r_in = cfg.probe_interior, r_near = cfg.probe_near;
       for (int mask : kMasks) {
@@ -438,7 +458,9 @@ int main(int argc, char** argv) {
           auto wh = where;
           wh.insert(wh.begin(), model_row(models[k]));
           wh.emplace_back("bounds", Bounds::of(mask).name());
-          f.series.push_back({csv, x, y, wh, "", "bounds " + Bounds::of(mask).name(), Style::linespoints});
+          Series sr{csv, x, y, wh, "", "bounds " + Bounds::of(mask).name(), Style::linespoints};
+          if (y == "frac_clamped") sr.y_low = "frac_clamped_lo", sr.y_high = "frac_clamped_hi";  // 95 % Wilson
+          f.series.push_back(sr);
         }
         return f;
       };
