@@ -434,7 +434,7 @@ int main(int argc, char** argv) {
                     "error_force1.5_max", "r_max"});
     CsvWriter gcsv(out.path("growth.csv"), header,
                    {"part", "field", "config", "preset", "h", "steps", "t_end", "envelope_final", "growth_exponent",
-                    "r_max"});
+                    "r_max", "growth_exponent_se", "growth_points"});
     struct Key {
       int part;
       std::string field, config;
@@ -452,15 +452,16 @@ int main(int argc, char** argv) {
         ecsv.row({part, cfg.fields[it.field].key, label, vars[it.var].preset, it.h, tr.step[j], double(tr.step[j]) * it.h,
                   tr.err_max[j], tr.err_mean[j], tr.envelope[j], tr.err15_max[j], tr.r_max[j]});
       gcsv.row({part, cfg.fields[it.field].key, label, vars[it.var].preset, it.h, cfg.steps, double(cfg.steps) * it.h,
-                tr.envelope_final, tr.growth, tr.r_max_all});
+                tr.envelope_final, tr.growth, tr.r_max_all, tr.growth_se, Index(tr.growth_points)});
       by_key[{it.part, cfg.fields[it.field].key, label, it.h}] = &tr;
     }
     ecsv.close();
     gcsv.close();
 
     // h-scaling of the final envelope, per preset: slope of log envelope against log h.
-    CsvWriter scsv(out.path("h_scaling.csv"), header, {"field", "config", "h_slope", "envelope_at_h_main"});
-    std::map<std::string, double> h_slope;
+    CsvWriter scsv(out.path("h_scaling.csv"), header,
+                   {"field", "config", "h_slope", "envelope_at_h_main", "h_slope_se", "h_slope_points"});
+    std::map<std::string, double> h_slope, h_slope_se;
     for (size_t v = 0; v < n_presets; ++v) {
       std::vector<std::pair<double, double>> pts;
       for (double h : cfg.h_scan) {
@@ -471,8 +472,11 @@ int main(int argc, char** argv) {
       h_slope[vars[v].label()] = pts.size() >= 2 ? (pts.size() == 2 ? (pts[1].second - pts[0].second) / (pts[1].first - pts[0].first)
                                                                     : fit_line(pts).slope)
                                                  : std::nan("");
+      // The regression standard error (NaN with two points: a line through two has no residual).
+      h_slope_se[vars[v].label()] = pts.size() > 2 ? fit_line(pts).slope_se : std::nan("");
       scsv.row({cfg.h_scan_field, vars[v].label(), h_slope[vars[v].label()],
-                by_key.at({0, cfg.h_scan_field, vars[v].label(), cfg.h})->envelope_final});
+                by_key.at({0, cfg.h_scan_field, vars[v].label(), cfg.h})->envelope_final, h_slope_se[vars[v].label()],
+                Index(pts.size())});
     }
     scsv.close();
 
@@ -581,6 +585,16 @@ int main(int argc, char** argv) {
     auto env_of = [&](const std::string& field, const std::string& config) {
       return by_key.at({0, field, config, cfg.h})->envelope_final;
     };
+    // The standard error of the largest growth exponent of a configuration (the se of the field
+    // that attains it).
+    auto worst_growth_se = [&](const std::string& config) {
+      double m = -1e300, se = std::nan("");
+      for (const FieldCase& fc : cfg.fields) {
+        const auto it = by_key.find({0, fc.key, config, cfg.h});
+        if (it != by_key.end() && it->second->growth > m) m = it->second->growth, se = it->second->growth_se;
+      }
+      return se;
+    };
     // The largest envelope and growth exponent of a configuration over the analytic fields.
     auto worst = [&](const std::string& config, bool growth) {
       double m = -1e300;
@@ -605,6 +619,7 @@ int main(int argc, char** argv) {
               v.label() + ": largest final |H - H0| envelope over the analytic fields", 2);
       sum.add(k2 + "_growth", worst(v.label(), true),
               v.label() + ": largest growth exponent of the envelope in t over the analytic fields", 2);
+      sum.add(k2 + "_growth_se", worst_growth_se(v.label()), "standard error of " + k2 + "_growth", 2);
     }
     sum.add("batch", cfg.batch, "initial conditions per analytic run");
     sum.add("dim", cfg.dim, "dimension of the analytic fields");
@@ -629,6 +644,7 @@ int main(int argc, char** argv) {
     sum.add("baoab_harmonic_envelope", env_of("harmonic", "BAOAB"), "BAOAB: final envelope on the harmonic field", 2);
     sum.add("seed_harmonic_growth", growth_of("harmonic", "seed"), "seed: growth exponent on the harmonic field", 2);
     sum.add("baoab_h_slope", h_slope.at("BAOAB"), "BAOAB: slope of log envelope against log h (" + cfg.h_scan_field + ")", 2);
+    sum.add("baoab_h_slope_se", h_slope_se.at("BAOAB"), "standard error of baoab_h_slope", 2);
     sum.add("aboba_h_slope", h_slope.at("ABOBA"), "ABOBA: slope of log envelope against log h", 2);
     sum.add("seed_h_slope", h_slope.at("seed"), "seed: slope of log envelope against log h", 2);
     {
