@@ -67,6 +67,7 @@ nlohmann::json CompareSettings::json() const {
 namespace {
 
 const double kNan = std::numeric_limits<double>::quiet_NaN();
+const double kSettleTolerance = 0.1;  // as the convergence study's settle_tolerance
 
 // Order against the continuous model; verdict "inconsistent" when the error does not fall at the
 // finest halving in the window (order <= 1/2, the convergence study's test for "no limit").
@@ -90,31 +91,34 @@ StrongResult strong_order(const ComparedScheme& cs, const Field<double>& field, 
   }
   s.halving = halving_orders(s.error);
   const double floor = std::max(r.floor, 1e-15) * c.fit_floor_factor;
-  const auto window = asymptotic_window(s.h, s.error, c.fit_h_max, floor, 2);
-  s.fit = fit_line(window);
-  s.window_h_min = kNan, s.window_h_max = kNan;
-  double finest_halving = kNan;
-  for (std::size_t j = 0; j < s.h.size(); ++j)
-    if (s.h[j] <= c.fit_h_max * (1 + 1e-12) && s.error[j] > floor && std::isfinite(s.error[j])) {
-      if (std::isnan(s.window_h_max)) s.window_h_max = s.h[j];
-      s.window_h_min = s.h[j];
-      finest_halving = s.halving[j];
-    }
+  // The order over the settled window (fit.hpp), as the convergence study reports it: the finest
+  // halvings that agree within 0.1, not a slope through pre-asymptotic ones.
+  const SettledOrder so = settled_order(s.h, s.error, c.fit_h_max, floor, kSettleTolerance);
+  s.fit = LineFit{so.order, so.order_se, so.points};
+  s.window_h_min = so.h_min, s.window_h_max = so.h_max;
   s.constant = kNan;
-  if (window.size() >= 2) {
+  if (so.reported()) {
     double m = 0;
-    for (const auto& [x, y] : window) m += (y - s.fit.slope * x) / double(window.size());
-    s.constant = std::exp2(m);
+    std::size_t n = 0;
+    for (std::size_t j = 0; j < s.h.size(); ++j)
+      if (s.h[j] >= so.h_min * (1 - 1e-12) && s.h[j] <= so.h_max * (1 + 1e-12) && s.error[j] > floor &&
+          std::isfinite(s.error[j]))
+        m += std::log2(s.error[j]) - so.order * std::log2(s.h[j]), ++n;
+    s.constant = std::exp2(m / double(n));
   }
   const bool all_bad = std::none_of(s.error.begin(), s.error.end(), [](double e) { return std::isfinite(e); });
+  const std::string window = "(h <= " + fields::format_param(c.fit_h_max) + ", error > " + format_significant(floor, 2) + ")";
   if (all_bad) {
     s.verdict = "diverged at every h tried";
-  } else if (window.size() < 3) {
-    s.verdict = "no order: " + std::to_string(window.size()) + " errors in the window (h <= " +
-                fields::format_param(c.fit_h_max) + ", error > " + format_significant(floor, 2) + ")";
-  } else if (!(s.fit.slope > 0.5) || !(finest_halving > 0.5)) {
-    s.verdict = "inconsistent: error does not fall (slope " + format_significant(s.fit.slope, 2) +
-                ", finest halving " + format_significant(finest_halving, 2) + ")";
+  } else if (so.status == OrderStatus::TooFewPoints) {
+    s.verdict = "no order: " + std::to_string(so.points) + " errors in the window " + window;
+  } else if (so.status == OrderStatus::Unsettled) {
+    s.verdict = "no order: the finest halving orders disagree " + window;
+  } else if (so.status == OrderStatus::NotConverging) {
+    double finest = kNan;
+    for (std::size_t j = 0; j < s.h.size(); ++j)
+      if (s.h[j] <= c.fit_h_max * (1 + 1e-12) && s.error[j] > floor && std::isfinite(s.error[j])) finest = s.halving[j];
+    s.verdict = "inconsistent: error does not fall (finest halving " + format_significant(finest, 2) + ")";
   } else {
     s.consistent = true;
     s.verdict = "order " + format_with_error(s.fit.slope, s.fit.slope_se);
