@@ -381,7 +381,7 @@ int main(int argc, char** argv) {
     CsvWriter fc(out.path("flat.csv"), header,
                  {"scheme", "dt", "x2", "x2_se", "p2", "p2_se", "x2_exact", "p2_exact", "x2_closed", "p2_closed",
                   "x2_continuous", "x2_rel_error", "x2_rel_error_se", "T_kin", "T_kin_se", "T_conf", "T_conf_se",
-                  "x2_z_score", "p2_z_score"});
+                  "x2_z_score", "p2_z_score", "x2_abs_rel_error"});
     double max_z = 0;
     std::map<std::pair<std::string, double>, Stat> flat_x2, flat_tkin, flat_tconf;
     for (size_t s = 0; s < kSchemes.size(); ++s)
@@ -399,7 +399,7 @@ int main(int argc, char** argv) {
         const double zx = (sx.mean - e.x2) / sx.se, zp = (sp.mean - e.p2) / sp.se;
         max_z = std::max({max_z, std::abs(zx), std::abs(zp)});
         fc.row({kSchemes[s], h, sx.mean, sx.se, sp.mean, sp.se, e.x2, e.p2, e.x2_closed, e.p2_closed, cont,
-                sx.mean / cont - 1, sx.se / cont, sk.mean, sk.se, sc.mean, sc.se, zx, zp});
+                sx.mean / cont - 1, sx.se / cont, sk.mean, sk.se, sc.mean, sc.se, zx, zp, std::abs(sx.mean / cont - 1)});
         flat_x2[{kSchemes[s], h}] = sx, flat_tkin[{kSchemes[s], h}] = sk, flat_tconf[{kSchemes[s], h}] = sc;
       }
     fr.close();
@@ -591,13 +591,15 @@ int main(int argc, char** argv) {
       for (const std::string& s : kSchemes)
         f.series.push_back({f_csv, "dt", "x2_rel_error", {{"scheme", s}}, "x2_rel_error_se", s + " sampled", Style::points});
       // Exact discrete values as lines: relative error of x2_exact.
-      CsvWriter ex(out.path("flat_exact.csv"), header, {"scheme", "dt", "x2_rel_error_exact", "p2_exact"});
+      CsvWriter ex(out.path("flat_exact.csv"), header,
+                   {"scheme", "dt", "x2_rel_error_exact", "p2_exact", "x2_abs_rel_error_exact"});
       for (const std::string& s : kSchemes)
         for (int i = 1; i <= 60; ++i) {  // h = 0 is the identity map: no stationary law
           const double h = cfg.flat_dts.back() * i / 60.0;
           const Eigen::Matrix2d S =
               stationary_covariance(linear_step(find_preset(s)->scheme(), h, cfg.omega, cfg.gamma, cfg.kT));
-          ex.row({s, h, S(0, 0) * cfg.omega * cfg.omega / cfg.kT - 1, S(1, 1)});
+          ex.row({s, h, S(0, 0) * cfg.omega * cfg.omega / cfg.kT - 1, S(1, 1),
+                  std::abs(S(0, 0) * cfg.omega * cfg.omega / cfg.kT - 1)});
         }
       ex.close();
       const fs::path e_csv = out.path("flat_exact.csv");
@@ -605,6 +607,19 @@ int main(int argc, char** argv) {
         f.series.push_back({e_csv, "dt", "x2_rel_error_exact", {{"scheme", s}}, "", s + " exact", Style::lines});
       f.key = "outside right top";
       render(f, out.path("flat_x2"));
+      // The same errors on a log scale: on the linear axis the second-order schemes' errors, three
+      // orders below the seed step's, lie on the zero line. Exact zeros (BAOAB's and ABOBA's
+      // exact configurational sampling) have no place on it and are left out.
+      Figure g = f;
+      g.title = "flat harmonic oscillator: |<x^2> omega^2 / kT - 1| (points: sampled; lines: exact discrete)";
+      g.y = {"|<x^2> omega^2 / kT - 1|", "dimensionless", true, {}, {}};
+      g.series.clear();
+      for (const std::string& s : kSchemes)
+        g.series.push_back({f_csv, "dt", "x2_abs_rel_error", {{"scheme", s}}, "", s + " sampled", Style::points});
+      for (const std::string& s : kSchemes)
+        if (s != "BAOAB" && s != "ABOBA")
+          g.series.push_back({e_csv, "dt", "x2_abs_rel_error_exact", {{"scheme", s}}, "", s + " exact", Style::lines});
+      render(g, out.path("flat_x2_log"));
 
       for (const auto& [col, what] : {std::pair<std::string, std::string>{"T_kin", "kinetic temperature <p^2>"},
                                       {"T_conf", "configurational temperature <|grad Phi|^2> / <Laplacian Phi>"}}) {
