@@ -28,6 +28,7 @@
 #include <cmath>
 #include <iostream>
 #include <map>
+#include <set>
 #include <numbers>
 #include <unsupported/Eigen/KroneckerProduct>
 
@@ -40,6 +41,7 @@
 #include "common/distributed_for.hpp"
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
+#include "common/scheme_options.hpp"
 #include "common/provenance.hpp"
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
@@ -153,7 +155,8 @@ std::pair<double, double> closed_form(const std::string& scheme, double h, doubl
   if (scheme == "ABOBA") return {kT / w2, kT / (1 - eta)};
   if (scheme == "OBABO" || scheme == "BABO") return {kT / (w2 * (1 - eta)), kT};
   if (scheme == "seed") return {kT / (1.5 * w2), kT * (1 - 4 * eta / 3)};
-  throw std::invalid_argument("no closed form for " + scheme);
+  // A user's scheme string: the Lyapunov solution is exact for it, but there is no closed form.
+  return {std::nan(""), std::nan("")};
 }
 
 // ---- Part 2: the hyperbolic harmonic well ----
@@ -208,29 +211,36 @@ int replicas_for_budget(long long particle_steps, long long per_replica) {
   return int(std::max(2LL, n));
 }
 
-StepParams params_for(const std::string& scheme, double h, double gamma, double T, Metric metric) {
+StepParams params_for(const ComparedScheme& scheme, double h, double gamma, double T, Metric metric) {
   StepParams par;
   par.h = h;
   par.gamma = gamma;
   par.T_c = T;
   par.metric = metric;
-  apply_variants(par, variants_of(scheme));
+  apply_variants(par, scheme.variants);
   return par;
 }
 
+// The study's own schemes: the flat part's presets, and on the ball also seed-geodesic.
+std::vector<ComparedScheme> default_schemes(const std::vector<std::string>& names) {
+  std::vector<ComparedScheme> v;
+  for (const std::string& n : names) v.push_back({n, find_preset(preset_of(n))->scheme(), variants_of(n)});
+  return v;
+}
+
 // The averages: common/flat_oscillator.hpp (shared with `cwm compare`).
-Accum run_flat(const Config& cfg, const std::string& scheme, double h, std::uint64_t seed) {
+Accum run_flat(const Config& cfg, const ComparedScheme& scheme, double h, std::uint64_t seed) {
   const StepParams par = params_for(scheme, h, cfg.gamma, cfg.kT, Metric::Flat);
-  const FlatMoments m = flat_oscillator_moments(find_preset(scheme)->scheme(), par, cfg.omega, cfg.kT, cfg.flat_batch,
+  const FlatMoments m = flat_oscillator_moments(scheme.scheme, par, cfg.omega, cfg.kT, cfg.flat_batch,
                                                 cfg.flat_burn, cfg.flat_steps, seed);
   Accum a;
   a.x2 = m.x2, a.p2 = m.p2, a.grad2 = m.grad2, a.lap = m.lap, a.samples = m.samples;
   return a;
 }
 
-Accum run_ball(const Config& cfg, const std::string& scheme, double h, std::uint64_t seed) {
+Accum run_ball(const Config& cfg, const ComparedScheme& scheme, double h, std::uint64_t seed) {
   const StepParams par = params_for(scheme, h, cfg.ball_gamma, cfg.T, Metric::Poincare);
-  Stepper<double> stepper(find_preset(preset_of(scheme))->scheme(), par);
+  Stepper<double> stepper(scheme.scheme, par);
   const HyperbolicWell<double> field(cfg.dim, cfg.kappa);
   PhiloxNoise<double> noise(seed);
   const int D = cfg.dim;
@@ -282,7 +292,9 @@ Stat stat(const std::vector<double>& v) {
 
 std::string key_of(const std::string& scheme) {
   std::string k = scheme;
-  std::transform(k.begin(), k.end(), k.begin(), [](unsigned char c) { return c == '-' ? '_' : std::tolower(c); });
+  // Presets keep their keys ("seed-geodesic" -> seed_geodesic); a user's scheme string becomes a
+  // key of letters, digits and '_' ("B/2 A O A B/2" -> b_2_a_o_a_b_2).
+  std::transform(k.begin(), k.end(), k.begin(), [](unsigned char c) { return std::isalnum(c) ? char(std::tolower(c)) : '_'; });
   return k;
 }
 
@@ -293,6 +305,7 @@ int main(int argc, char** argv) {
   Config cfg;
   const ConfigTable table = cfg.table();
   long long particle_steps = 0;
+  SchemeOptions selection;
   const StudyOptions opt = parse_cli(
       argc, argv, "sampling",
       "Configurational sampling error against dt for BAOAB, ABOBA, OBABO, BABO and seed: the flat harmonic "
@@ -305,8 +318,16 @@ int main(int argc, char** argv) {
                        "a budget of particle-steps per (scheme, dt) cell, split into independent replicas "
                        "(sets the replica count of each part; the intervals shrink as 1/sqrt(N))")
             ->check(CLI::Range(1LL, 1'000'000'000'000'000LL));
+        // Also outside the table: --scheme replaces both parts' scheme lists (the header records them).
+        add_scheme_options(app, selection);
       });
   return guarded("sampling", [&] {
+    // The schemes of each part: the study's own, or exactly the user's (both parts).
+    const std::vector<ComparedScheme> flat_set = selection.given() ? resolve_schemes(selection) : default_schemes(kSchemes);
+    const std::vector<ComparedScheme> ball_set = selection.given() ? flat_set : default_schemes(kBallSchemes);
+    std::vector<std::string> flat_names, ball_names;
+    for (const ComparedScheme& c : flat_set) flat_names.push_back(c.label);
+    for (const ComparedScheme& c : ball_set) ball_names.push_back(c.label);
     if (opt.quick) {
       cfg.flat_dts = {0.25, 1.0};
       cfg.ball_dts = {0.2, 0.4};
@@ -323,12 +344,13 @@ int main(int argc, char** argv) {
     };
     std::map<std::pair<std::string, double>, Exact> exact;
     double closed_vs_lyapunov = 0;
-    for (const std::string& s : kSchemes)
+    for (const ComparedScheme& c : flat_set)
       for (double h : cfg.flat_dts) {
-        const Eigen::Matrix2d S = stationary_covariance(linear_step(find_preset(s)->scheme(), h, cfg.omega, cfg.gamma, cfg.kT));
-        const auto [cx, cp] = closed_form(s, h, cfg.omega, cfg.kT);
-        exact[{s, h}] = {S(0, 0), S(1, 1), cx, cp};
-        closed_vs_lyapunov = std::max({closed_vs_lyapunov, std::abs(S(0, 0) - cx) / cx, std::abs(S(1, 1) - cp) / cp});
+        const Eigen::Matrix2d S = stationary_covariance(linear_step(c.scheme, h, cfg.omega, cfg.gamma, cfg.kT));
+        const auto [cx, cp] = closed_form(c.label, h, cfg.omega, cfg.kT);
+        exact[{c.label, h}] = {S(0, 0), S(1, 1), cx, cp};
+        if (std::isfinite(cx))  // only presets have closed forms
+          closed_vs_lyapunov = std::max({closed_vs_lyapunov, std::abs(S(0, 0) - cx) / cx, std::abs(S(1, 1) - cp) / cp});
       }
     if (!(closed_vs_lyapunov < 1e-10))
       throw std::runtime_error("the closed forms disagree with the Lyapunov solution by " + format_double(closed_vs_lyapunov));
@@ -344,10 +366,10 @@ int main(int argc, char** argv) {
     const int flat_replicas = particle_steps ? replicas_for_budget(particle_steps, flat_per_replica) : cfg.replicas;
     const int ball_replicas = particle_steps ? replicas_for_budget(particle_steps, ball_per_replica) : cfg.replicas;
     std::vector<Item> items;
-    for (size_t s = 0; s < kBallSchemes.size(); ++s)
+    for (size_t s = 0; s < ball_set.size(); ++s)
       for (size_t d = 0; d < cfg.ball_dts.size(); ++d)
         for (int r = 0; r < ball_replicas; ++r) items.push_back({1, s, d, r});
-    for (size_t s = 0; s < kSchemes.size(); ++s)
+    for (size_t s = 0; s < flat_set.size(); ++s)
       for (size_t d = 0; d < cfg.flat_dts.size(); ++d)
         for (int r = 0; r < flat_replicas; ++r) items.push_back({0, s, d, r});
     Progress progress("sampling", items.size());
@@ -358,8 +380,8 @@ int main(int argc, char** argv) {
         [&](size_t i) {
           const Item& it = items[i];
           const std::uint64_t seed = replica_seed(opt.seed, it.part, it.scheme, it.dt, it.replica);
-          acc[i] = it.part == 0 ? run_flat(cfg, kSchemes[it.scheme], cfg.flat_dts[it.dt], seed)
-                                : run_ball(cfg, kBallSchemes[it.scheme], cfg.ball_dts[it.dt], seed);
+          acc[i] = it.part == 0 ? run_flat(cfg, flat_set[it.scheme], cfg.flat_dts[it.dt], seed)
+                                : run_ball(cfg, ball_set[it.scheme], cfg.ball_dts[it.dt], seed);
           progress.advance();
         },
         [&](size_t i) { return std::tie(acc[i]); });
@@ -373,6 +395,7 @@ int main(int argc, char** argv) {
     OutputDir out(opt.out_dir);
     nlohmann::json config = table.json();
     if (particle_steps) config["particle_steps"] = particle_steps;
+    if (selection.given()) config["schemes"] = config["ball_schemes"] = schemes_json(flat_set);
     const CsvHeader header = make_header(opt, config);
     Summary sum;
 
@@ -384,23 +407,23 @@ int main(int argc, char** argv) {
                   "x2_z_score", "p2_z_score", "x2_abs_rel_error"});
     double max_z = 0;
     std::map<std::pair<std::string, double>, Stat> flat_x2, flat_tkin, flat_tconf;
-    for (size_t s = 0; s < kSchemes.size(); ++s)
+    for (size_t s = 0; s < flat_names.size(); ++s)
       for (size_t d = 0; d < cfg.flat_dts.size(); ++d) {
         const double h = cfg.flat_dts[d];
         std::vector<double> x2, p2, tk, tc;
         int r = 0;
         for (const Accum* a : replicas_of(0, s, d)) {
           x2.push_back(a->x2), p2.push_back(a->p2), tk.push_back(a->p2), tc.push_back(a->grad2 / a->lap);
-          fr.row({kSchemes[s], h, r++, a->x2, a->p2, a->p2, a->grad2 / a->lap});
+          fr.row({flat_names[s], h, r++, a->x2, a->p2, a->p2, a->grad2 / a->lap});
         }
         const Stat sx = stat(x2), sp = stat(p2), sk = stat(tk), sc = stat(tc);
-        const Exact& e = exact.at({kSchemes[s], h});
+        const Exact& e = exact.at({flat_names[s], h});
         const double cont = cfg.kT / (cfg.omega * cfg.omega);
         const double zx = (sx.mean - e.x2) / sx.se, zp = (sp.mean - e.p2) / sp.se;
         max_z = std::max({max_z, std::abs(zx), std::abs(zp)});
-        fc.row({kSchemes[s], h, sx.mean, sx.se, sp.mean, sp.se, e.x2, e.p2, e.x2_closed, e.p2_closed, cont,
+        fc.row({flat_names[s], h, sx.mean, sx.se, sp.mean, sp.se, e.x2, e.p2, e.x2_closed, e.p2_closed, cont,
                 sx.mean / cont - 1, sx.se / cont, sk.mean, sk.se, sc.mean, sc.se, zx, zp, std::abs(sx.mean / cont - 1)});
-        flat_x2[{kSchemes[s], h}] = sx, flat_tkin[{kSchemes[s], h}] = sk, flat_tconf[{kSchemes[s], h}] = sc;
+        flat_x2[{flat_names[s], h}] = sx, flat_tkin[{flat_names[s], h}] = sk, flat_tconf[{flat_names[s], h}] = sc;
       }
     fr.close();
     fc.close();
@@ -422,7 +445,7 @@ int main(int argc, char** argv) {
                  {"scheme", "dt", "bin", "r_lo", "r_hi", "r_mid", "density", "density_se", "density_exact"});
     std::map<std::pair<std::string, double>, Stat> ball_rho, ball_tkin, ball_tconf, ball_tv;
     std::map<std::pair<std::string, double>, double> ball_tv_pooled;
-    for (size_t s = 0; s < kBallSchemes.size(); ++s)
+    for (size_t s = 0; s < ball_names.size(); ++s)
       for (size_t d = 0; d < cfg.ball_dts.size(); ++d) {
         const double h = cfg.ball_dts[d];
         std::vector<double> rho2, tk, tc, tv;
@@ -435,7 +458,7 @@ int main(int argc, char** argv) {
           rho2.push_back(a->x2), tk.push_back(a->p2), tc.push_back(a->grad2 / a->lap), tv.push_back(t);
           hists.push_back(a->hist);
           clamped += a->clamped;
-          br.row({kBallSchemes[s], h, r++, a->x2, a->p2, a->grad2 / a->lap, t, a->clamped});
+          br.row({ball_names[s], h, r++, a->x2, a->p2, a->grad2 / a->lap, t, a->clamped});
         }
         // The pooled histogram's distance: its statistical floor is lower than one replica's.
         double pooled_tv = 0;
@@ -445,13 +468,13 @@ int main(int argc, char** argv) {
           const Stat sf = stat(f);
           pooled_tv += 0.5 * std::abs(sf.mean - bin_exact[k]);
           const double lo = cfg.r_hist_max * k / cfg.bins, hi = cfg.r_hist_max * (k + 1) / cfg.bins, w = hi - lo;
-          bh.row({kBallSchemes[s], h, k, lo, hi, 0.5 * (lo + hi), sf.mean / w, sf.se / w, bin_exact[k] / w});
+          bh.row({ball_names[s], h, k, lo, hi, 0.5 * (lo + hi), sf.mean / w, sf.se / w, bin_exact[k] / w});
         }
         const Stat sr = stat(rho2), sk = stat(tk), sc = stat(tc), st = stat(tv);
-        bc.row({kBallSchemes[s], h, sr.mean, sr.se, rho2_exact, sr.mean / rho2_exact - 1, sr.se / rho2_exact, sk.mean, sk.se,
+        bc.row({ball_names[s], h, sr.mean, sr.se, rho2_exact, sr.mean / rho2_exact - 1, sr.se / rho2_exact, sk.mean, sk.se,
                 sc.mean, sc.se, cfg.T, st.mean, st.se, pooled_tv, clamped});
-        ball_rho[{kBallSchemes[s], h}] = sr, ball_tkin[{kBallSchemes[s], h}] = sk, ball_tconf[{kBallSchemes[s], h}] = sc;
-        ball_tv[{kBallSchemes[s], h}] = st, ball_tv_pooled[{kBallSchemes[s], h}] = pooled_tv;
+        ball_rho[{ball_names[s], h}] = sr, ball_tkin[{ball_names[s], h}] = sk, ball_tconf[{ball_names[s], h}] = sc;
+        ball_tv[{ball_names[s], h}] = st, ball_tv_pooled[{ball_names[s], h}] = pooled_tv;
       }
     br.close();
     bc.close();
@@ -474,7 +497,7 @@ int main(int argc, char** argv) {
       CsvWriter t(out.path("table_flat.csv"), th,
                   {"scheme", "dt", "x2_closed_form", "x2_sampled", "x2_se", "p2_closed_form", "p2_sampled", "p2_se"});
       const CsvTable ft = CsvTable::read(out.path("flat.csv"));
-      for (const std::string& s : kSchemes) {
+      for (const std::string& s : flat_names) {
         const CsvTable r = ft.where("scheme", s).where("dt", format_double(h));
         t.row({s, h, r.numbers("x2_closed")[0], r.numbers("x2")[0], r.numbers("x2_se")[0], r.numbers("p2_closed")[0],
                r.numbers("p2")[0], r.numbers("p2_se")[0]});
@@ -497,7 +520,7 @@ int main(int argc, char** argv) {
       CsvWriter bw(out.path("budget.csv"), header,
                    {"part", "scheme", "dt", "replicas", "particle_steps", "mean", "ci95_half_width"});
       for (int part : {0, 1}) {
-        const auto& names = part == 0 ? kSchemes : kBallSchemes;
+        const auto& names = part == 0 ? flat_names : ball_names;
         const auto& dts = part == 0 ? cfg.flat_dts : cfg.ball_dts;
         for (size_t s = 0; s < names.size(); ++s)
           for (size_t d = 0; d < dts.size(); ++d) {
@@ -530,7 +553,7 @@ int main(int argc, char** argv) {
     sum.add("flat_dt_max", hf, "largest dt of the flat sweep", 3);
     const double hm = cfg.flat_dts[cfg.flat_dts.size() / 2];
     sum.add("flat_dt_mid", hm, "dt of the flat table", 3);
-    for (const std::string& s : kSchemes) {
+    for (const std::string& s : flat_names) {
       const std::string k = key_of(s);
       sum.add("flat_" + k + "_x2_rel_error_max", flat_x2.at({s, hf}).mean * cfg.omega * cfg.omega / cfg.kT - 1,
               s + ": relative error of sampled <x^2> at the largest flat dt", 3);
@@ -554,7 +577,7 @@ int main(int argc, char** argv) {
     {
       // The smallest ball dt at which a scheme's samples reach the projection radius (NaN: none).
       const CsvTable bt = CsvTable::read(out.path("ball.csv"));
-      for (const std::string& s : kBallSchemes) {
+      for (const std::string& s : ball_names) {
         double first = std::nan("");
         const CsvTable r = bt.where("scheme", s);
         const std::vector<double> dts = r.numbers("dt"), cl = r.numbers("clamped");
@@ -564,7 +587,7 @@ int main(int argc, char** argv) {
                 s + ": smallest dt with samples at the projection radius 0.99 (NaN: none)", 3);
       }
     }
-    for (const std::string& s : kBallSchemes) {
+    for (const std::string& s : ball_names) {
       const std::string k = key_of(s);
       sum.add("ball_" + k + "_rho2_rel_error_max", ball_rho.at({s, hb}).mean / rho2_exact - 1,
               s + ": relative error of <rho^2> at the largest ball dt", 3);
@@ -588,36 +611,41 @@ int main(int argc, char** argv) {
       f.title = "flat harmonic oscillator: configurational error of <x^2> (points: sampled +- s.e.; lines: exact discrete)";
       f.x = {"time step dt", "time units", false, {}, {}};
       f.y = {"<x^2> omega^2 / kT - 1", "dimensionless", false, {}, {}};
-      for (const std::string& s : kSchemes)
+      for (const std::string& s : flat_names)
         f.series.push_back({f_csv, "dt", "x2_rel_error", {{"scheme", s}}, "x2_rel_error_se", s + " sampled", Style::points});
       // Exact discrete values as lines: relative error of x2_exact.
       CsvWriter ex(out.path("flat_exact.csv"), header,
                    {"scheme", "dt", "x2_rel_error_exact", "p2_exact", "x2_abs_rel_error_exact"});
-      for (const std::string& s : kSchemes)
+      std::set<std::string> exact_zero;  // schemes whose exact discrete <x^2> error is zero (rounding) everywhere
+      for (const ComparedScheme& c : flat_set) {
+        const std::string& s = c.label;
+        double largest = 0;
         for (int i = 1; i <= 60; ++i) {  // h = 0 is the identity map: no stationary law
           const double h = cfg.flat_dts.back() * i / 60.0;
-          const Eigen::Matrix2d S =
-              stationary_covariance(linear_step(find_preset(s)->scheme(), h, cfg.omega, cfg.gamma, cfg.kT));
+          const Eigen::Matrix2d S = stationary_covariance(linear_step(c.scheme, h, cfg.omega, cfg.gamma, cfg.kT));
+          largest = std::max(largest, std::abs(S(0, 0) * cfg.omega * cfg.omega / cfg.kT - 1));
           ex.row({s, h, S(0, 0) * cfg.omega * cfg.omega / cfg.kT - 1, S(1, 1),
                   std::abs(S(0, 0) * cfg.omega * cfg.omega / cfg.kT - 1)});
         }
+        if (largest < 1e-12) exact_zero.insert(s);
+      }
       ex.close();
       const fs::path e_csv = out.path("flat_exact.csv");
-      for (const std::string& s : kSchemes)
+      for (const std::string& s : flat_names)
         f.series.push_back({e_csv, "dt", "x2_rel_error_exact", {{"scheme", s}}, "", s + " exact", Style::lines});
       f.key = "outside right top";
       render(f, out.path("flat_x2"));
       // The same errors on a log scale: on the linear axis the second-order schemes' errors, three
       // orders below the seed step's, lie on the zero line. Exact zeros (BAOAB's and ABOBA's
-      // exact configurational sampling) have no place on it and are left out.
+      // exact configurational sampling: below 1e-12 at every dt) have no place on it and are left out.
       Figure g = f;
       g.title = "flat harmonic oscillator: |<x^2> omega^2 / kT - 1| (points: sampled; lines: exact discrete)";
       g.y = {"|<x^2> omega^2 / kT - 1|", "dimensionless", true, {}, {}};
       g.series.clear();
-      for (const std::string& s : kSchemes)
+      for (const std::string& s : flat_names)
         g.series.push_back({f_csv, "dt", "x2_abs_rel_error", {{"scheme", s}}, "", s + " sampled", Style::points});
-      for (const std::string& s : kSchemes)
-        if (s != "BAOAB" && s != "ABOBA")
+      for (const std::string& s : flat_names)
+        if (!exact_zero.count(s))
           g.series.push_back({e_csv, "dt", "x2_abs_rel_error_exact", {{"scheme", s}}, "", s + " exact", Style::lines});
       render(g, out.path("flat_x2_log"));
 
@@ -627,7 +655,7 @@ int main(int argc, char** argv) {
         t.title = "flat harmonic oscillator: " + what + " (+- s.e. over replicas)";
         t.x = {"time step dt", "time units", false, {}, {}};
         t.y = {col, "units of kT", false, {}, {}};
-        for (const std::string& s : kSchemes)
+        for (const std::string& s : flat_names)
           t.series.push_back({f_csv, "dt", col, {{"scheme", s}}, col + "_se", s, Style::linespoints});
         t.key = "outside right top";
         render(t, out.path("flat_" + col));
@@ -639,7 +667,7 @@ int main(int argc, char** argv) {
       f.x = {"time step dt", "time units", false, {}, {}};
       // Clipped to [-1, 1]: the seed step's unstable large-dt runs would otherwise flatten every other curve.
       f.y = {"<rho^2> / <rho^2>_exact - 1 (clipped to [-1, 1])", "dimensionless", false, -1.0, 1.0};
-      for (const std::string& s : kBallSchemes)
+      for (const std::string& s : ball_names)
         f.series.push_back({b_csv, "dt", "rho2_rel_error", {{"scheme", s}}, "rho2_rel_error_se", s, Style::linespoints});
       f.key = "outside right top";
       render(f, out.path("ball_rho2"));
@@ -651,7 +679,7 @@ int main(int argc, char** argv) {
         t.title = "Poincare ball: " + what + " (+- s.e. over replicas)";
         t.x = {"time step dt", "time units", false, {}, {}};
         t.y = {col + " (clipped to [0, 2 T_c])", "units of T_c", false, 0.0, 2 * cfg.T};
-        for (const std::string& s : kBallSchemes)
+        for (const std::string& s : ball_names)
           t.series.push_back({b_csv, "dt", col, {{"scheme", s}}, col + "_se", s, Style::linespoints});
         t.series.push_back({b_csv, "dt", "T", {{"scheme", "BAOAB"}}, "", "T_c (exact)", Style::lines});
         t.key = "outside right top";
@@ -665,7 +693,7 @@ int main(int argc, char** argv) {
       h.x = {"Euclidean radius r = |z|", "dimensionless", false, {}, {}};
       h.y = {"probability density of r", "1 / radius", false, {}, {}};
       const fs::path h_csv = out.path("ball_histogram.csv");
-      for (const std::string& s : kBallSchemes)
+      for (const std::string& s : ball_names)
         h.series.push_back({h_csv, "r_mid", "density", {{"scheme", s}, {"dt", format_double(cfg.hist_dt)}}, "density_se", s,
                             Style::points});
       h.series.push_back({out.path("ball_exact_density.csv"), "r", "density_exact", {}, "", "exact", Style::lines});
@@ -676,7 +704,7 @@ int main(int argc, char** argv) {
       tv.title = "Poincare ball: total-variation distance of the pooled radius histogram from the exact law";
       tv.x = {"time step dt", "time units", false, {}, {}};
       tv.y = {"TV distance", "dimensionless", true, {}, {}};
-      for (const std::string& s : kBallSchemes)
+      for (const std::string& s : ball_names)
         tv.series.push_back({b_csv, "dt", "tv_pooled", {{"scheme", s}}, "", s, Style::linespoints});
       tv.key = "outside right top";
       render(tv, out.path("ball_tv"));

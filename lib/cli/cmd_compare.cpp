@@ -40,30 +40,14 @@ namespace fs = std::filesystem;
 using namespace cwm::study;
 
 struct CompareOptions {
-  std::vector<std::string> schemes;
-  std::string rotation, drift, kick, factors, field, weights, reference_version, model = "hamiltonian";
+  SchemeOptions selection;  // the positional schemes and the variant overrides
+  std::string field, weights, reference_version, model = "hamiltonian";
   fs::path out_dir;
   int dim = 0, threads = 1;
   bool quick = false;
   std::uint64_t seed = 7;
   CompareSettings s;
 };
-
-std::vector<ComparedScheme> resolve_schemes(const CompareOptions& o) {
-  std::vector<ComparedScheme> out;
-  for (const std::string& text : o.schemes) {
-    const ResolvedScheme r = resolve_scheme(text);
-    ComparedScheme c{text, r.scheme, r.variants};
-    if (!o.rotation.empty()) c.variants.rotation = parse_rotation_variant(o.rotation);
-    if (!o.drift.empty()) c.variants.drift = parse_drift_variant(o.drift);
-    if (!o.kick.empty()) c.variants.kick = parse_kick_variant(o.kick);
-    if (!o.factors.empty()) c.variants.factors = parse_metric_factors(o.factors);
-    for (const ComparedScheme& prev : out)
-      if (prev.label == text) throw InputError("scheme '" + text + "' is given twice");
-    out.push_back(c);
-  }
-  return out;
-}
 
 void validate(CompareOptions& o) {
   if (o.quick) {
@@ -245,7 +229,7 @@ std::unique_ptr<OutputDir> open_out_dir(const fs::path& dir) {
 
 int run_compare_here(CompareOptions& o) {
   validate(o);
-  const std::vector<ComparedScheme> schemes = resolve_schemes(o);
+  const std::vector<ComparedScheme> schemes = resolve_schemes(o.selection);
   fields::install_world_model_field<double>(o.weights, o.reference_version);
   int D = o.dim;
   if (D == 0 && !o.weights.empty() && fields::spec_uses_world_model(o.field)) D = fields::world_model_latent_dim(o.weights);
@@ -289,16 +273,13 @@ std::function<int()> add_compare(CLI::App& app) {
   auto* s = app.add_subcommand("compare",
                                "Compare splittings on one field: strong order, energy envelope, sampling bias, "
                                "largest stable h, cost, work-precision diagrams");
-  s->add_option("schemes", o->schemes, "preset names or scheme strings (see `cwm schemes`)")->required();
+  s->add_option("schemes", o->selection.schemes, "preset names or scheme strings (see `cwm schemes`)")->required();
   s->add_option("--field", o->field, "field spec, e.g. harmonic:omega=2 or world-model")->required();
   s->add_option("--model", o->model, "continuous model of the strong-error reference: hamiltonian (default) or stated");
   s->add_option("--weights", o->weights, "world-model weights (safetensors)");
   add_reference_version_option(s, o->reference_version);
   s->add_option("--out-dir", o->out_dir, "directory for the CSV files and figures")->required();
-  s->add_option("--rotation", o->rotation, "R variant for every scheme: " + variant_names<RotationVariant>());
-  s->add_option("--drift", o->drift, "A variant for every scheme: " + variant_names<DriftVariant>());
-  s->add_option("--kick", o->kick, "B variant for every scheme: " + variant_names<KickVariant>());
-  s->add_option("--metric-factors", o->factors, "metric factors for every scheme: " + variant_names<MetricFactors>());
+  add_variant_overrides(*s, o->selection);
   s->add_option("--dim", o->dim, "dimension D of an analytic field (default 4; the world model's is its latent_dim)")
       ->check(CLI::Range(1, 1024));
   s->add_option("--h", o->s.h, "step of the sampling measurement (default 0.1)");

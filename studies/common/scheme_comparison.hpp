@@ -23,6 +23,7 @@
 
 #include "common/energy_envelope.hpp"
 #include "common/fit.hpp"
+#include "common/scheme_options.hpp"
 #include "common/stability_scan.hpp"
 #include "common/uncertainty.hpp"
 #include "integrators/fields/field.hpp"
@@ -30,12 +31,6 @@
 #include "integrators/schemes/presets.hpp"
 
 namespace cwm::study {
-
-struct ComparedScheme {
-  std::string label;  // as given: a preset name or a scheme string
-  Scheme scheme;
-  SchemeVariants variants;
-};
 
 struct CompareSettings {
   reference::ModelKind model = reference::ModelKind::hamiltonian;
