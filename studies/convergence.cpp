@@ -700,7 +700,7 @@ int main(int argc, char** argv) {
     // An order key printed to the digits its error supports, and its error as key_se.
     auto add_order = [](auto& to, const std::string& key, double order, double se, const std::string& what) {
       to.add(key, order, what, supported_digits(order, se));
-      to.add(key + "_se", se, "standard error of " + key + " (largest over the fields for a median)", 2);
+      to.add(key + "_se", se, "standard error of " + key + " (largest over the fields for a median)", error_digits(se));
     };
     auto add_median = [&](const std::string& key, const std::string& config, const std::string& system,
                           const std::string& what) {

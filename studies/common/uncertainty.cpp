@@ -65,6 +65,12 @@ int supported_digits(double value, double se, int fallback) {
   return std::clamp(ve - error_last_digit(se) + 1, 1, 17);
 }
 
+int error_digits(double se) {
+  if (!(se > 0) || !std::isfinite(se)) return 2;
+  const int e = int(std::floor(std::log10(se)));
+  return e - error_last_digit(se) + 1;
+}
+
 std::string format_with_error(double value, double se, int fallback_digits) {
   if (!std::isfinite(value)) return format_significant(value, fallback_digits);
   if (!(se > 0) || !std::isfinite(se)) return format_significant(value, fallback_digits) + " (no error estimate)";

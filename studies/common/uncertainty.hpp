@@ -40,6 +40,10 @@ std::string format_concise(double value, double se, int fallback_digits = 3);
 // without a usable error; at least 1, at most 17.
 int supported_digits(double value, double se, int fallback = 3);
 
+// The significant digits a standard error itself is printed with (format_with_error's rule):
+// two when its first digit is 1 or 2, else one; 2 without a usable error.
+int error_digits(double se);
+
 // A value to `digits` significant digits ("1.23e-05", "0.0123"), "nan"/"inf" spelled out.
 std::string format_significant(double value, int digits = 3);
 

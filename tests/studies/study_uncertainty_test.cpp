@@ -56,6 +56,13 @@ TEST(Uncertainty, WilsonIntervalOfAProportion) {
   EXPECT_TRUE(std::isnan(wilson_interval(5, 4).lo));
 }
 
+TEST(Uncertainty, ErrorsKeepOneOrTwoDigits) {
+  EXPECT_EQ(error_digits(0.0123), 2);
+  EXPECT_EQ(error_digits(0.0032), 1);
+  EXPECT_EQ(error_digits(7.9e-5), 1);
+  EXPECT_EQ(error_digits(std::nan("")), 2);
+}
+
 TEST(Uncertainty, ConciseNotationPutsTheErrorInUnitsOfTheLastDigit) {
   EXPECT_EQ(format_concise(1.99812, 0.0123), "1.998(12)");
   EXPECT_EQ(format_concise(2.00003, 0.00004), "2.00003(4)");
