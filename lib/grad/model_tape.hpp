@@ -1,42 +1,38 @@
 // The world model's forward evaluations with what their reverse passes need kept ("taped"), and
-// those reverse passes. Everything here is double: derivatives of other scalar types come from
-// forward mode (WorldModel<ceres::Jet>).
+// the reverse passes of one field evaluation. Everything here is double: derivatives of other
+// scalar types come from forward mode (WorldModel<ceres::Jet>).
 //
-// ModelPlans re-forms the model's attention plans from its parameters exactly as
-// WorldModel::prepare() does (same calls, so the same bits), keeping the spectral-norm tapes.
-// PlanGrads accumulates the cotangents of the plan tensors over every evaluation of a loss; one
-// plans_backward() at the end carries them to the weights.
+// The forwards and backwards of the sub-modules themselves live beside each other in lib/model
+// (potential_net, control, curl_field, chart_target, momentum_init, model_plans, each with its
+// *_backward.hpp), written once for every scalar; WorldModel calls them without a tape, the
+// functions here with one, and chain their cotangents to z. ModelPlans is the model's plans
+// formed with their spectral-norm tapes (form_world_model_plans, as WorldModel::prepare() forms
+// them without); PlanGrads accumulates the cotangents of the plan tensors over every evaluation of
+// a loss; one plans_backward() at the end carries them to the weights.
 #pragma once
 #include "grad/gradients.hpp"
-#include "nn/attention_backward.hpp"
-#include "nn/spectral_linear_backward.hpp"
+#include "model/chart_target_backward.hpp"
+#include "model/control_backward.hpp"
+#include "model/curl_field_backward.hpp"
+#include "model/model_plans_backward.hpp"
+#include "model/momentum_init_backward.hpp"
+#include "model/potential_net_backward.hpp"
 
 namespace cwm::grad {
 
 using M = Mat<double>;
 using V = Vec<double>;
 
-struct ModelPlans {
+struct ModelPlans : WorldModelPlans<double> {
   const ModelConfig* cfg = nullptr;
   const WorldModelParams<double>* w = nullptr;
-  // potential net
-  nn::SpectralTape<double> p_z, v_force, v_out, psi_force, psi_out;
-  nn::AttentionPlan<double> critic, risk;
-  // control field, chart predictor, curl
-  nn::SpectralTape<double> c_z, c_out, k_z, k_out, u_z, u_out;
-  nn::AttentionPlan<double> control, chart, curl;  // control: V1 only
-  nn::SpectralTape<double> momentum;
-  nn::SpectralTape<double> lift;  // V2 control_lift, when it has weights
+  WorldModelPlanTapes<double> tapes;
 };
 
 ModelPlans form_plans(const ModelConfig& c, const WorldModelParams<double>& w);
 
-struct PlanGrads {
-  nn::AttentionPlanGrad<double> critic, risk, control, chart, curl;
-  M dmomentum_eff;      // [D, D] cotangent of the effective momentum-init weight
-  M dchart_centers;     // [K, D] direct cotangent of chart_predictor's raw centers (the jump target)
-  M dlift_eff;          // [D, C] cotangent of the effective control-lift weight (V2)
-  explicit PlanGrads(const ModelPlans& P);
+struct PlanGrads : WorldModelPlanGrads<double> {
+  explicit PlanGrads(const ModelPlans& P) : WorldModelPlanGrads<double>(P, *P.w) {}
 };
 
 // Adds the weight gradients implied by the plan cotangents to `out` (spectral norms differentiated
@@ -47,8 +43,8 @@ void plans_backward(const ModelPlans& P, const PlanGrads& g, Gradients& out);
 struct FieldEval {
   M z, feats;     // z [B, D], phi(z) [B, D + D^2]
   V lz;           // lambda(z)
-  nn::AttentionResult<double> critic, risk, control;
-  M G_critic, G_risk, G_control;
+  PotentialTape<double> potential;
+  HeadTape<double> control;   // V1
   M force, phi, control_out;  // [B, D], [B, 1], [B, D]
   M raw_kick, kick;           // force - control, and its CFL squashing (= raw when F_max = 0)
 };
@@ -68,9 +64,7 @@ void field_backward(const ModelPlans& P, const FieldEval& e, const M& a, const M
                     const FieldSeeds& s, PlanGrads& pg, M& dz, M* drw);
 
 // ---- curl field F(z, a) [B, D*D] --------------------------------------------------------------
-struct CurlEval {
-  nn::AttentionResult<double> att;
-  M G;
+struct CurlEval : HeadTape<double> {
   M F;  // antisymmetric, row-major per sample
 };
 void curl_forward(const ModelPlans& P, const FieldEval& at, const M& a, CurlEval& c);
@@ -79,11 +73,9 @@ void curl_backward(const ModelPlans& P, const FieldEval& at, const M& a, const C
                    M& dz);
 
 // ---- chart predictor logits [B, K] ------------------------------------------------------------
-struct ChartEval {
+struct ChartEval : HeadTape<double> {
   M z, feats;
   V lz;
-  nn::AttentionResult<double> att;
-  M G;
 };
 void chart_forward(const ModelPlans& P, const M& z, const M& a, const M& rw, ChartEval& c);
 void chart_backward(const ModelPlans& P, const ChartEval& c, const M& a, const M& rw, const M& dlogits, PlanGrads& pg,

@@ -3,6 +3,11 @@
 // conditional jump. The integration itself is the integrator library's (integrators/schemes/stepper.hpp);
 // see model/rollout.hpp.
 //
+// Each sub-module's forward is written once, in its own header (potential_net.hpp, control.hpp,
+// curl_field.hpp, chart_target.hpp, momentum_init.hpp, over the plans of model_plans.hpp), for
+// every scalar and with an optional tape; this class calls them without one, the gradient tape
+// (lib/grad/model_tape.cpp) with one.
+//
 // The two versions differ here in two places only: the control (V1: the attention field
 // control_net; V2: control_lift(a), independent of z and rw) and the value the jump logits
 // compare (V1: phi = Phi_eff; V2: the task value V).
@@ -12,9 +17,14 @@
 #include "core/scalar.hpp"
 #include "geometry/poincare.hpp"
 #include "model/config.hpp"
+#include "model/chart_target.hpp"
+#include "model/control.hpp"
+#include "model/curl_field.hpp"
 #include "model/force_terms.hpp"
+#include "model/model_plans.hpp"
+#include "model/momentum_init.hpp"
 #include "model/params.hpp"
-#include "nn/attention.hpp"
+#include "model/potential_net.hpp"
 
 namespace cwm {
 
@@ -28,23 +38,12 @@ class WorldModel {
   // Mutable access for training and bind_chart_centers; call prepare() after any change.
   WorldModelParams<T>& mutable_params() { return w_; }
 
+  // The batch-independent products the sub-modules evaluate through (model_plans.hpp).
+  const WorldModelPlans<T>& plans() const { return plans_; }
+
   // Re-forms every batch-independent product from the current weights (eval-mode spectral norms).
   void prepare() {
-    const auto& pn = w_.potential_net;
-    const Mat<T> pe = pn.z_embed.effective();
-    const Mat<T> vf = pn.v_force_out.effective(), vo = pn.v_out.effective();
-    const Mat<T> pf = pn.psi_force_out.effective(), po = pn.psi_out.effective();
-    critic_ = nn::make_plan<T>(pe, pn.v_critic_attn, nullptr, &pn.chart_tok, {&vf, &vo});
-    risk_ = nn::make_plan<T>(pe, pn.psi_risk_attn, nullptr, &pn.chart_tok, {&pf, &po});
-    if (!cfg_.v2()) control_ = plan_of(w_.control_net);
-    if (has_lift_weights(cfg_)) lift_W_ = w_.control_lift.effective();
-    chart_ = plan_of(w_.chart_predictor);
-    if (cfg_.use_boris) {
-      const auto& c = w_.curl_net;
-      const Mat<T> ze = c.z_embed.effective(), out = c.out.effective();
-      curl_ = nn::make_plan<T>(ze, c.attn, &c.action_tok, nullptr, {&out});
-    }
-    momentum_W_ = w_.momentum_init.effective();
+    plans_ = form_world_model_plans<T>(cfg_, w_);
     // V_k = jump_value(c_k, one-hot_k) at the raw chart-predictor centers: batch independent.
     const Index K = cfg_.num_charts;
     const Mat<T>& centers = w_.chart_predictor.chart_tok.chart_centers;
@@ -53,27 +52,14 @@ class WorldModel {
 
   // CovariantPotentialNet: force [B, D] and phi [B, 1] at z with chart weights rw [B, K].
   void potential(const Mat<T>& z, const Mat<T>& rw, Mat<T>& force, Mat<T>& phi, const Mat<T>* feats = nullptr) const {
-    const Index B = z.rows(), D = z.cols();
-    const T a = T(cfg_.alpha_potential), gr = T(cfg_.gamma_risk);
     const Mat<T> q = feats ? *feats : nn::query_features(z);
-    const Mat<T> fv = nn::attend<T>(critic_, z, nullptr, &rw, &q).out;  // [B, D + 1]
-    const Mat<T> fr = nn::attend<T>(risk_, z, nullptr, &rw, &q).out;
-    const Vec<T> n = geom::norms(z);
-    force.resize(B, D);
-    phi.resize(B, 1);
-    for (Index b = 0; b < B; ++b) {
-      const T r = clamp(n(b), 1e-6, 1.0 - 1e-6);
-      const T U = T(-2) * atanh_(r);
-      const T g = T(-2) / (r * (T(1) - r * r));  // dU = g z
-      force.row(b) = a * g * z.row(b) + (T(1) - a) * fv.row(b).head(D) + gr * fr.row(b).head(D);
-      phi(b, 0) = a * U + (T(1) - a) * fv(b, D) + gr * fr(b, D);
-    }
+    potential_net(cfg_, plans_, z, rw, q, force, phi);
   }
 
   // The critic alone: v_out(v_critic_attn(...)) [B, 1] (the screened-Poisson loss's V; V2's
   // task_value and plain call).
   Mat<T> critic_value(const Mat<T>& z, const Mat<T>& rw) const {
-    return nn::attend<T>(critic_, z, nullptr, &rw).out.rightCols(1);
+    return cwm::critic_value(plans_, z, rw);
   }
   Mat<T> task_value(const Mat<T>& z, const Mat<T>& rw) const { return critic_value(z, rw); }
   // Phi_eff [B, 1] (V1's plain call; V2's effective_potential).
@@ -95,8 +81,8 @@ class WorldModel {
   ForceTerms<T> force_terms(const Mat<T>& z, const Mat<T>& rw) const {
     const Index D = z.cols();
     const Mat<T> q = nn::query_features(z);
-    const Mat<T> fv = nn::attend<T>(critic_, z, nullptr, &rw, &q).out;
-    const Mat<T> fr = nn::attend<T>(risk_, z, nullptr, &rw, &q).out;
+    const Mat<T> fv = nn::attend<T>(plans_.critic, z, nullptr, &rw, &q).out;
+    const Mat<T> fr = nn::attend<T>(plans_.risk, z, nullptr, &rw, &q).out;
     ForceTerms<T> t;
     analytic_drive(z, t.analytic_potential, t.analytic_force);
     t.task_value = fv.rightCols(1), t.task_force_raw = fv.leftCols(D);
@@ -120,40 +106,22 @@ class WorldModel {
   // The control u [B, D] the kicks subtract: V1 CovariantControlField u(z, a, rw); V2
   // control_lift(a) (a [B, C]; the identity when C = D), which ignores z, rw and feats.
   Mat<T> control(const Mat<T>& z, const Mat<T>& a, const Mat<T>& rw, const Mat<T>* feats = nullptr) const {
-    if (cfg_.v2()) return control_lift(a);
-    return nn::attend<T>(control_, z, &a, &rw, feats).out;
+    return control_field(cfg_, plans_, z, a, rw, feats);
   }
-  Mat<T> control_lift(const Mat<T>& a) const {
-    if (!has_lift_weights(cfg_)) return a;
-    return a * lift_W_.transpose();
-  }
+  Mat<T> control_lift(const Mat<T>& a) const { return cwm::control_lift(cfg_, plans_, a); }
 
   // CovariantValueCurl F(z, a) [B, D*D] (antisymmetric, row-major per sample); zero without Boris.
   Mat<T> curl(const Mat<T>& z, const Mat<T>& a, const Mat<T>* feats = nullptr) const {
-    const Index B = z.rows(), D = z.cols();
-    Mat<T> F = Mat<T>::Zero(B, D * D);
-    if (!cfg_.use_boris) return F;
-    const Mat<T> up = nn::attend<T>(curl_, z, &a, nullptr, feats).out;
-    Index c = 0;
-    for (Index i = 0; i < D; ++i)
-      for (Index j = i + 1; j < D; ++j, ++c)
-        for (Index b = 0; b < B; ++b) {
-          F(b, i * D + j) = up(b, c);
-          F(b, j * D + i) = -up(b, c);
-        }
-    return F;
+    return curl_field(cfg_, plans_, z, a, feats);
   }
 
   // CovariantChartTarget logits [B, K].
   Mat<T> chart_logits(const Mat<T>& z, const Mat<T>& a, const Mat<T>& rw) const {
-    return nn::attend<T>(chart_, z, &a, &rw).out;
+    return cwm::chart_logits(plans_, z, a, rw);
   }
 
   // CovariantMomentumInit p = lambda(z)^2 net(z).
-  Mat<T> momentum_init(const Mat<T>& z) const {
-    const Vec<T> l = geom::conformal_factor(z);
-    return geom::scale_rows(Vec<T>(l.array() * l.array()), Mat<T>(z * momentum_W_.transpose()));
-  }
+  Mat<T> momentum_init(const Mat<T>& z) const { return cwm::momentum_init(plans_, z); }
 
   // Boltzmann jump logits jump_beta (V_k - V_z - d(z, c_k)) [B, K], V = jump_value: phi in V1
   // (REFERENCE.md 4, 7.4), the task value in V2 (REFERENCE-v2.md 4). `value_z` may pass
@@ -182,15 +150,9 @@ class WorldModel {
   }
 
  private:
-  nn::AttentionPlan<T> plan_of(const ControlFieldParams<T>& m) const {
-    const Mat<T> ze = m.z_embed.effective(), out = m.out.effective();
-    return nn::make_plan<T>(ze, m.attn, &m.action_tok, &m.chart_tok, {&out});
-  }
-
   ModelConfig cfg_;
   WorldModelParams<T> w_;
-  nn::AttentionPlan<T> critic_, risk_, control_, chart_, curl_;
-  Mat<T> momentum_W_, lift_W_;
+  WorldModelPlans<T> plans_;
   Vec<T> center_value_;
 };
 
