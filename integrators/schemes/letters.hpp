@@ -3,7 +3,8 @@
 // checked against this table at compile time) the stepper and the sampling study's linear step.
 //
 // Adding a letter: a row here; its forward and harmonic linearisation in letter_forwards.hpp (the
-// static_assert there names a missing or misplaced row); its reverse mode in lib/grad if the
+// static_assert there names a missing or misplaced row); its reverse mode in
+// integrators/substeps/<substep>_backward.hpp, chained in lib/grad/segment_tape.cpp, if the
 // gradient tape should run it.
 #pragma once
 #include <array>
@@ -22,9 +23,9 @@ struct LetterSpec {
 // Documentation order: B, R, A, O.
 inline constexpr std::array<LetterSpec, 4> kLetters = {{
     {'B', "kick", "p <- p - f h (force - control)", true, "lib/grad/segment_tape.cpp: segment_backward (kick)"},
-    {'R', "rotation", "curl rotation over f h", true, "lib/grad/segment_tape.cpp: boris_backward"},
-    {'A', "drift", "position update over f h", true, "lib/grad/segment_tape.cpp: drift_seed_backward"},
-    {'O', "thermostat", "exact Ornstein-Uhlenbeck over f h", false, "lib/grad/segment_tape.cpp: thermostat_backward"},
+    {'R', "rotation", "curl rotation over f h", true, "integrators/substeps/rotation_backward.hpp: rotation_backward"},
+    {'A', "drift", "position update over f h", true, "integrators/substeps/drift_backward.hpp: drift_seed_backward"},
+    {'O', "thermostat", "exact Ornstein-Uhlenbeck over f h", false, "integrators/substeps/thermostat_backward.hpp: thermostat_backward"},
 }};
 
 // The row of a letter, or nullptr.

@@ -3,11 +3,14 @@
 #include "geometry/poincare_backward.hpp"
 #include "loss_terms/curl_size.hpp"
 #include "integrators/substeps/drift.hpp"
+#include "integrators/substeps/drift_backward.hpp"
 #include "integrators/substeps/kick.hpp"
 #include "integrators/substeps/risk_metric.hpp"
+#include "integrators/substeps/risk_metric_backward.hpp"
 #include "integrators/substeps/rotation.hpp"
 #include "integrators/substeps/rotation_backward.hpp"
 #include "integrators/substeps/thermostat.hpp"
+#include "integrators/substeps/thermostat_backward.hpp"
 #include "integrators/substeps/variant_names.hpp"
 
 namespace cwm::grad {
@@ -178,173 +181,6 @@ void segment_backward(const ModelPlans& P, const StepConstants& k, const Segment
   field_backward(P, seg.evals[0], seg.a, seg.rw, k.F_max, fs[0], pg, dz, drw);
   dz0 = std::move(dz);
   dp0 = std::move(dp);
-}
-
-void drift_seed_backward(const M& z, const M& p, double tau, double V_alg, const M& g, M& dz, M& dp, const V* scale,
-                         V* dscale) {
-  const Index B = z.rows(), D = z.cols();
-  // Forward intermediates, as drift_seed computes them (li2 = 1 / ((lambda s)^2 + eps) with a scale).
-  const V lz = geom::conformal_factor(z);
-  V li2 = geom::lambda_inv_sq(z);
-  if (scale)
-    for (Index b = 0; b < B; ++b) {
-      const double lr = lz(b) * (*scale)(b);
-      li2(b) = 1.0 / (lr * lr + geom::kLambdaInvSqEps);
-    }
-  const M v = geom::scale_rows(li2, p);
-  const M w_pre = v - tau / 2.0 * geom::christoffel(z, v);
-  M w = w_pre;
-  if (V_alg > 0) squash_rows(w, V_alg);
-  const M u = tau * w;
-  const M ze = geom::exp_map(z, u);
-  M dze = M::Zero(B, D), du = M::Zero(B, D);
-  geom::project_to_ball_vjp(ze, g, dze);
-  geom::exp_map_vjp(z, u, dze, &dz, &du);
-  const M dw = tau * du;
-  M dw_pre = M::Zero(B, D);
-  if (V_alg > 0) geom::squash_rows_vjp(w_pre, V_alg, dw, dw_pre);
-  else dw_pre = dw;
-  M dv = dw_pre;
-  geom::christoffel_vjp(z, v, M(-tau / 2.0 * dw_pre), &dz, &dv);
-  dp += geom::scale_rows(li2, dv);
-  const V dli2 = geom::dots(dv, p);
-  if (!scale) {
-    geom::lambda_inv_sq_vjp(z, dli2, dz);
-    return;
-  }
-  V dl(B);
-  for (Index b = 0; b < B; ++b) {
-    const double s = (*scale)(b), lr = lz(b) * s;
-    const double dlr = dli2(b) * (-2.0 * lr * li2(b) * li2(b));
-    dl(b) = dlr * s;
-    (*dscale)(b) += dlr * lz(b);
-  }
-  geom::conformal_factor_vjp(z, dl, dz);
-}
-
-namespace {
-// T = c F_b with c = kc lambda^-2(z_b): dF_b += c dT; returns the cotangent of lambda^-2(z_b).
-double generator_backward(const M& F, Index b, Index D, double c, double kc, const M& dT, M& dF) {
-  double dc = 0;
-  for (Index i = 0; i < D; ++i)
-    for (Index j = 0; j < D; ++j) {
-      dF(b, i * D + j) += c * dT(i, j);
-      dc += dT(i, j) * F(b, i * D + j);
-    }
-  return kc * dc;
-}
-}  // namespace
-
-void boris_backward(const M& z, const M& F, const M& pm, double tau, double beta, const M& g, M& dpm, M& dz, M& dF) {
-  const Index B = pm.rows(), D = pm.cols();
-  const V li2 = geom::lambda_inv_sq(z);
-  const double kc = tau / 2.0 * beta;
-  V dli2(B);
-  for (Index b = 0; b < B; ++b) {
-    const double c = kc * li2(b);
-    const M Tm = rotation_generator(F, b, D, c);
-    const V pb = pm.row(b).transpose();
-    const V gb = g.row(b).transpose();
-    const double t2 = Tm.squaredNorm();
-    const double s = 2.0 / (1.0 + t2);
-    const V pp = pb + Tm * pb;
-    // out = pb + s T pp
-    V dpb = gb;
-    const double ds = gb.dot(Tm * pp);
-    M dT = s * gb * pp.transpose();
-    const V dpp = s * Tm.transpose() * gb;
-    // pp = pb + T pb
-    dpb += dpp + Tm.transpose() * dpp;
-    dT += dpp * pb.transpose();
-    // s = 2 / (1 + |T|^2)
-    dT += (ds * -2.0 / ((1.0 + t2) * (1.0 + t2))) * 2.0 * Tm;
-    // T = c F_b
-    double dc = 0;
-    for (Index i = 0; i < D; ++i)
-      for (Index j = 0; j < D; ++j) {
-        dF(b, i * D + j) += c * dT(i, j);
-        dc += dT(i, j) * F(b, i * D + j);
-      }
-    dli2(b) = kc * dc;
-    dpm.row(b) += dpb.transpose();
-  }
-  geom::lambda_inv_sq_vjp(z, dli2, dz);
-}
-
-void rotation_backward(const M& z, const M& F, const M& pm, double tau, double beta, RotationVariant variant, const M& g,
-                       M& dpm, M& dz, M& dF) {
-  if (variant == RotationVariant::BorisReference) return boris_backward(z, F, pm, tau, beta, g, dpm, dz, dF);
-  if (!is_trainable_rotation(variant))
-    throw InputError("rotation_backward: no reverse pass for the rotation '" + to_string(variant) + "'");
-  const Index B = pm.rows(), D = pm.cols();
-  const V li2 = geom::lambda_inv_sq(z);
-  const double kc = tau / 2.0 * beta;
-  V dli2(B);
-  M dT(D, D);
-  V dpb(D);
-  for (Index b = 0; b < B; ++b) {
-    const double c = kc * li2(b);
-    const M Tm = rotation_generator(F, b, D, c);
-    const V pb = pm.row(b).transpose();
-    const V gb = g.row(b).transpose();
-    dT.setZero(), dpb.setZero();
-    switch (variant) {
-      case RotationVariant::Cayley: cayley_row_backward(Tm, pb, gb, dpb, dT); break;
-      case RotationVariant::Exp: exp_row_backward(Tm, pb, gb, dpb, dT); break;
-      default: boris_reference_row_backward(Tm, pb, gb, dpb, dT); break;
-    }
-    dli2(b) = generator_backward(F, b, D, c, kc, dT, dF);
-    dpm.row(b) += dpb.transpose();
-  }
-  geom::lambda_inv_sq_vjp(z, dli2, dz);
-}
-
-void thermostat_backward(const M& z, const M& xi, OUCoefficients ou, double cf_max, const M& g, M& dp1, M& dz,
-                         const V* scale, V* dscale) {
-  dp1 += ou.c1 * g;
-  if (ou.c2 == 0) return;
-  const V cf = geom::conformal_factor(z);
-  V dl(z.rows());
-  for (Index b = 0; b < z.rows(); ++b) {
-    const double s = scale ? (*scale)(b) : 1.0;
-    double d = ou.c2 * xi.row(b).dot(g.row(b));
-    if (cf_max > 0) {
-      const double t = std::tanh(cf(b) * s / cf_max);
-      d *= 1.0 - t * t;
-    }
-    dl(b) = d * s;  // c = lambda s
-    if (scale) (*dscale)(b) += d * cf(b);
-  }
-  geom::conformal_factor_vjp(z, dl, dz);
-}
-
-void risk_scale_backward(const M& z, const M& force, const M* F, const M& risk, double alpha, const V& ds, M& dforce,
-                         M* dF, M& dz) {
-  const Index B = z.rows(), D = z.cols();
-  const V l = geom::lambda_inv_sq(z);
-  V dl = V::Zero(B);
-  for (Index b = 0; b < B; ++b) {
-    const double nT = risk.row(b).norm();
-    if (!(nT > 0)) continue;  // T = 0: the norm has no derivative there; s is at its minimum 1
-    M dT(D, D);
-    for (Index i = 0; i < D; ++i)
-      for (Index j = 0; j < D; ++j) dT(i, j) = ds(b) * alpha * risk(b, i * D + j) / nT;
-    // T = f f^T + (M - tr(M)/4 I)
-    const V f = force.row(b).transpose();
-    dforce.row(b) += ((dT + dT.transpose()) * f).transpose();
-    if (!F) continue;
-    M dM = dT;
-    dM.diagonal().array() -= dT.trace() / 4.0;
-    // M = F (l F)
-    M Fb(D, D);
-    for (Index i = 0; i < D; ++i)
-      for (Index j = 0; j < D; ++j) Fb(i, j) = (*F)(b, i * D + j);
-    const M dFb = l(b) * (dM * Fb.transpose() + Fb.transpose() * dM);
-    for (Index i = 0; i < D; ++i)
-      for (Index j = 0; j < D; ++j) (*dF)(b, i * D + j) += dFb(i, j);
-    dl(b) = (dM.array() * (Fb * Fb).array()).sum();
-  }
-  if (F) geom::lambda_inv_sq_vjp(z, dl, dz);
 }
 
 }  // namespace cwm::grad

@@ -5,9 +5,11 @@
 // The forward calls the integrator library's own sub-step functions (kick, rotate, drift_seed,
 // thermostat) and evaluates the field through the same plans as WorldModel, so its values are
 // those of Stepper with seed_scheme() bit for bit; the reverse pass recomputes each sub-step's
-// intermediates from the inputs kept here. Only the reference variants are supported (seed
-// scheme, seed drift, Poincare metric), with the rotation boris-reference (the reference's) or one
-// of the trainable variants cayley and exp (trainable_rotation_variants()).
+// intermediates from the inputs kept here. Each sub-step's reverse pass sits beside its forward
+// (integrators/substeps/{drift,rotation,thermostat,risk_metric}_backward.hpp; the kick's is one
+// line in segment_backward); this file chains them over a step. Only the reference variants are
+// supported (seed scheme, seed drift, Poincare metric), with the rotation boris-reference (the
+// reference's) or one of the trainable variants cayley and exp (trainable_rotation_variants()).
 #pragma once
 #include <vector>
 
@@ -89,25 +91,5 @@ void segment_backward(const ModelPlans& P, const StepConstants& k, const Segment
 
 // The R sub-step's forward for cayley and exp (the reference's is inlined in segment_forward).
 void rotate_trainable(M& p, const M& z, const M& F, double tau, double beta, RotationVariant variant);
-
-// The sub-steps' reverse passes (exposed for the tests).
-// drift_seed over tau from (z, p): dz, dp += J^T g. With the risk metric's per-row `scale` s,
-// also dscale += J^T g.
-void drift_seed_backward(const M& z, const M& p, double tau, double V_alg, const M& g, M& dz, M& dp,
-                         const V* scale = nullptr, V* dscale = nullptr);
-// BorisReference rotation of pm at z with curl F over tau: dpm, dz, dF += J^T g
-// (rotation_backward with boris-reference).
-void boris_backward(const M& z, const M& F, const M& pm, double tau, double beta, const M& g, M& dpm, M& dz, M& dF);
-// The rotation of pm at z with curl F over tau by any trainable variant: dpm, dz, dF += J^T g
-// (the per-particle kernels are in integrators/substeps/rotation_backward.hpp, beside the forward).
-void rotation_backward(const M& z, const M& F, const M& pm, double tau, double beta, RotationVariant variant, const M& g,
-                       M& dpm, M& dz, M& dF);
-// Thermostat p2 = c1 p1 + c2 c(z) xi: dp1, dz (and, with the risk metric's s, dscale) += J^T g.
-void thermostat_backward(const M& z, const M& xi, OUCoefficients ou, double cf_max, const M& g, M& dp1, M& dz,
-                         const V* scale = nullptr, V* dscale = nullptr);
-// The risk scale s = 1 + alpha ||T||_F of risk_tensor(z, force, F): given ds [B], dforce, dF (when
-// F is non-null) and dz += J^T ds. `risk` is the forward T.
-void risk_scale_backward(const M& z, const M& force, const M* F, const M& risk, double alpha, const V& ds, M& dforce,
-                         M* dF, M& dz);
 
 }  // namespace cwm::grad

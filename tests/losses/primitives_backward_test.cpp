@@ -6,8 +6,11 @@
 #include "grad/rollout_tape.hpp"
 #include "grad/segment_tape.hpp"
 #include "integrators/substeps/drift.hpp"
+#include "integrators/substeps/drift_backward.hpp"
 #include "integrators/substeps/rotation.hpp"
+#include "integrators/substeps/rotation_backward.hpp"
 #include "integrators/substeps/thermostat.hpp"
+#include "integrators/substeps/thermostat_backward.hpp"
 #include "losses/laplacian.hpp"
 #include "loss_terms/terms.hpp"
 #include "grad_check.hpp"
@@ -96,7 +99,7 @@ TEST_P(Primitives, SeedDriftWithAndWithoutVelocityBound) {
   for (double V_alg : {0.0, 1.5}) {
     const Mat<double> z = random_ball_points(B, D, rng, 0.95), p = random_matrix(B, D, rng, 20.0), g = random_matrix(B, D, rng);
     Mat<double> dz = Mat<double>::Zero(B, D), dp = dz;
-    grad::drift_seed_backward(z, p, 0.02, V_alg, g, dz, dp);
+    drift_seed_backward(z, p, 0.02, V_alg, g, dz, dp);
     auto f = [&](const auto& x) {
       auto zz = x[0];
       drift_seed(zz, x[1], 0.02, V_alg, Metric::Poincare);
@@ -113,7 +116,7 @@ TEST_P(Primitives, BorisReferenceRotation) {
     for (Index i = 0; i < D; ++i)
       for (Index j = 0; j <= i; ++j) F(b, i * D + j) = i == j ? 0.0 : -F(b, j * D + i);
   Mat<double> dp = Mat<double>::Zero(B, D), dz = dp, dF = Mat<double>::Zero(B, D * D);
-  grad::boris_backward(z, F, p, 0.05, 0.7, g, dp, dz, dF);
+  boris_backward(z, F, p, 0.05, 0.7, g, dp, dz, dF);
   auto f = [&](const auto& x) {
     auto pp = x[1];
     rotate(pp, x[0], x[2], 0.05, 0.7, RotationVariant::BorisReference, Metric::Poincare);
@@ -128,7 +131,7 @@ TEST_P(Primitives, ThermostatWithAndWithoutConformalCap) {
     const Mat<double> xi = random_matrix(B, D, rng, 2.0);
     const OUCoefficients ou = ou_coefficients(1.0, 0.05, 0.1);
     Mat<double> dp = Mat<double>::Zero(B, D), dz = dp;
-    grad::thermostat_backward(z, xi, ou, cf_max, g, dp, dz);
+    thermostat_backward(z, xi, ou, cf_max, g, dp, dz);
     auto f = [&](const auto& x) {
       using T = ScalarOf<decltype(x)>;
       TensorNoise<T> noise(std::vector<double>(xi.data(), xi.data() + xi.size()), B, D);

@@ -1,4 +1,4 @@
-// The reverse pass of the R sub-step (grad::rotation_backward: boris-reference, cayley, exp) and
+// The reverse pass of the R sub-step (rotation_backward: boris-reference, cayley, exp) and
 // of the curl-size penalty's per-sub-step sum, against central finite differences of the forward
 // rotate() along random directions in (z, p, F), at small |T| and at |T| ~ 100 (the shipped
 // model's regime, results/rotation). F and its directions are antisymmetric, as the curl head's
@@ -76,7 +76,7 @@ TEST_P(RotationBackward, AgreesWithFiniteDifferences) {
   Mat<double> F = antisymmetric(B, D, rng);
   scale_to_generator_norm(F, z, t);
   Mat<double> dp = Mat<double>::Zero(B, D), dz = dp, dF = Mat<double>::Zero(B, D * D);
-  grad::rotation_backward(z, F, p, kTau, kBeta, variant, g, dp, dz, dF);
+  rotation_backward(z, F, p, kTau, kBeta, variant, g, dp, dz, dF);
   // <p+ - p, g> rather than <p+, g>: where p+ hardly depends on z (|T| small, or boris-reference's
   // saturated factor at |T| ~ 100) the differences of <p+, g> would be rounding noise of |p|.
   auto f = [&](const std::vector<Mat<double>>& x) {
