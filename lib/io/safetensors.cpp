@@ -5,8 +5,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -220,7 +218,7 @@ void check_no_overlap(std::vector<Range> ranges, const std::string& what) {
 }
 
 template <class T>
-void append_values(std::vector<double>& out, const std::vector<std::byte>& bytes) {
+void append_values(std::vector<double>& out, const TensorBytes& bytes) {
   const size_t n = bytes.size() / sizeof(T);
   out.reserve(n);
   for (size_t i = 0; i < n; ++i) {
@@ -341,12 +339,15 @@ std::vector<int64_t> Tensor::to_int64() const {
   return out;
 }
 
-Tensor Tensor::from_doubles(DType dtype, std::vector<int64_t> shape, const std::vector<double>& v) {
+namespace {
+
+// Tensor::from_doubles of any contiguous values (from_matrix's come from a matrix, not a vector).
+Tensor tensor_of(DType dtype, std::vector<int64_t> shape, std::span<const double> v) {
   const std::string ctx = "from_doubles(" + dtype_name(dtype) + ", " + shape_string(shape) + ")";
   const int64_t n = checked_numel(shape, ctx);
   if (static_cast<int64_t>(v.size()) != n)
     throw InputError(ctx + ": got " + std::to_string(v.size()) + " values for " + std::to_string(n) + " elements");
-  Tensor t{dtype, std::move(shape), std::vector<std::byte>(static_cast<size_t>(n) * dtype_size(dtype))};
+  std::vector<std::byte> bytes(static_cast<size_t>(n) * dtype_size(dtype));
   // Integer dtypes take only values they represent exactly: a silent truncation of 0.5 or 300
   // would corrupt a file without anyone noticing.
   auto integral_in = [&](size_t i, double lo, double hi) {
@@ -356,24 +357,30 @@ Tensor Tensor::from_doubles(DType dtype, std::vector<int64_t> shape, const std::
   };
   for (size_t i = 0; i < v.size(); ++i) {
     switch (dtype) {
-      case DType::F64: store<double>(t.bytes, i, v[i]); break;
-      case DType::F32: store<float>(t.bytes, i, static_cast<float>(v[i])); break;
+      case DType::F64: store<double>(bytes, i, v[i]); break;
+      case DType::F32: store<float>(bytes, i, static_cast<float>(v[i])); break;
       case DType::I64:
         // 2^63 itself is not an int64; -2^63 is.
         integral_in(i, -9223372036854775808.0, 9223372036854774784.0);
-        store<int64_t>(t.bytes, i, static_cast<int64_t>(v[i]));
+        store<int64_t>(bytes, i, static_cast<int64_t>(v[i]));
         break;
       case DType::U8:
         integral_in(i, 0, 255);
-        store<uint8_t>(t.bytes, i, static_cast<uint8_t>(v[i]));
+        store<uint8_t>(bytes, i, static_cast<uint8_t>(v[i]));
         break;
       case DType::BOOL:
         integral_in(i, 0, 1);
-        store<uint8_t>(t.bytes, i, static_cast<uint8_t>(v[i]));
+        store<uint8_t>(bytes, i, static_cast<uint8_t>(v[i]));
         break;
     }
   }
-  return t;
+  return Tensor{dtype, std::move(shape), std::move(bytes)};
+}
+
+}  // namespace
+
+Tensor Tensor::from_doubles(DType dtype, std::vector<int64_t> shape, const std::vector<double>& v) {
+  return tensor_of(dtype, std::move(shape), std::span<const double>(v));
 }
 
 Tensor Tensor::from_int64(DType dtype, std::vector<int64_t> shape, const std::vector<int64_t>& v) {
@@ -383,19 +390,19 @@ Tensor Tensor::from_int64(DType dtype, std::vector<int64_t> shape, const std::ve
   const int64_t n = checked_numel(shape, ctx);
   if (static_cast<int64_t>(v.size()) != n)
     throw InputError(ctx + ": got " + std::to_string(v.size()) + " values for " + std::to_string(n) + " elements");
-  Tensor t{dtype, std::move(shape), std::vector<std::byte>(static_cast<size_t>(n) * dtype_size(dtype))};
+  std::vector<std::byte> bytes(static_cast<size_t>(n) * dtype_size(dtype));
   const int64_t hi = dtype == DType::U8 ? 255 : 1;
   for (size_t i = 0; i < v.size(); ++i) {
     if (dtype == DType::I64) {
-      store<int64_t>(t.bytes, i, v[i]);
+      store<int64_t>(bytes, i, v[i]);
       continue;
     }
     if (v[i] < 0 || v[i] > hi)
       throw InputError(ctx + ": value " + std::to_string(v[i]) + " at index " + std::to_string(i) +
                        " is not representable");
-    store<uint8_t>(t.bytes, i, static_cast<uint8_t>(v[i]));
+    store<uint8_t>(bytes, i, static_cast<uint8_t>(v[i]));
   }
-  return t;
+  return Tensor{dtype, std::move(shape), std::move(bytes)};
 }
 
 const Tensor& File::at(const std::string& name) const {
@@ -405,7 +412,11 @@ const Tensor& File::at(const std::string& name) const {
   return it->second;
 }
 
-File parse(const std::vector<std::byte>& bytes, const std::string& what) {
+namespace {
+
+// The one parser of both `parse`s: every check, then each tensor's bytes, copied when `owner` is
+// null, else viewed in `bytes`, which `owner` keeps alive.
+File parse_bytes(std::span<const std::byte> bytes, const std::string& what, const std::shared_ptr<const MappedFile>& owner) {
   if (bytes.size() < 8)
     throw InputError(what + ": file is " + std::to_string(bytes.size()) +
                      " bytes, shorter than the 8-byte header length");
@@ -440,10 +451,11 @@ File parse(const std::vector<std::byte>& bytes, const std::string& what) {
   }
   check_no_overlap(ranges, what);
 
-  // Only now, with every range checked against data_size, are the bytes copied.
+  // Only now, with every range checked against data_size, are the bytes copied or viewed.
   for (const Range& r : ranges) {
     Tensor& t = f.tensors.at(*r.name);
-    t.bytes.assign(data + r.begin, data + r.end);
+    if (owner) t.bytes = TensorBytes::view(owner, std::span<const std::byte>(data + r.begin, data + r.end));
+    else t.bytes = std::vector<std::byte>(data + r.begin, data + r.end);
     if (t.dtype == DType::BOOL)
       for (std::byte b : t.bytes)
         if (b != std::byte{0} && b != std::byte{1})
@@ -453,23 +465,22 @@ File parse(const std::vector<std::byte>& bytes, const std::string& what) {
   return f;
 }
 
-File read(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": cannot read: is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open for reading");
-  std::vector<std::byte> bytes;
-  if (auto size = std::filesystem::file_size(path, ec); !ec) bytes.reserve(size);
-  char buf[1 << 16];
-  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-    const auto* b = reinterpret_cast<const std::byte*>(buf);
-    bytes.insert(bytes.end(), b, b + in.gcount());
-  }
-  if (in.bad()) throw InputError(path + ": read error");
-  return parse(bytes, path);
+}  // namespace
+
+File parse(const std::vector<std::byte>& bytes, const std::string& what) { return parse_bytes(bytes, what, nullptr); }
+
+File parse(std::shared_ptr<const MappedFile> file, const std::string& what) {
+  const std::span<const std::byte> bytes = file->bytes();
+  return parse_bytes(bytes, what, file);
 }
 
-std::vector<std::byte> serialize(const File& f) {
+File read(const std::string& path) { return parse(MappedFile::open(path), path); }
+
+namespace {
+
+// The 8-byte header length and the header (padded so that the data start 8-byte aligned), after
+// checking every tensor: what precedes the tensors' bytes, in name order, in the file.
+std::vector<std::byte> serialized_header(const File& f) {
   json header = json::object();
   uint64_t offset = 0;
   // std::map iterates in name order, which fixes the data layout (and makes output reproducible).
@@ -491,19 +502,31 @@ std::vector<std::byte> serialize(const File& f) {
   // Pad with spaces (valid JSON whitespace) so the data buffer starts 8-byte aligned.
   text.append((8 - text.size() % 8) % 8, ' ');
 
-  std::vector<std::byte> out(8 + text.size() + offset);
+  std::vector<std::byte> out(8 + text.size());
   const uint64_t n = text.size();
   std::memcpy(out.data(), &n, 8);
   std::memcpy(out.data() + 8, text.data(), text.size());
-  std::byte* data = out.data() + 8 + text.size();
-  for (const auto& [name, t] : f.tensors) data = std::copy(t.bytes.begin(), t.bytes.end(), data);
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::byte> serialize(const File& f) {
+  std::vector<std::byte> out = serialized_header(f);
+  size_t size = out.size();
+  for (const auto& [name, t] : f.tensors) size += t.bytes.size();
+  out.reserve(size);
+  for (const auto& [name, t] : f.tensors) out.insert(out.end(), t.bytes.begin(), t.bytes.end());
   return out;
 }
 
 void write_atomic(const std::string& path, const File& f) {
-  // Serialize first: an invalid File then fails before any file is created.
-  const std::vector<std::byte> bytes = serialize(f);
-  write_file_atomic(path, std::span<const std::byte>(bytes));
+  // The header first (it checks the File: an invalid one fails before any file is created), then
+  // the header and each tensor's bytes in one writev, without a buffer holding the whole file.
+  const std::vector<std::byte> header = serialized_header(f);
+  std::vector<std::span<const std::byte>> pieces{std::span<const std::byte>(header)};
+  for (const auto& [name, t] : f.tensors) pieces.push_back(t.bytes.span());
+  write_file_atomic(path, std::span<const std::span<const std::byte>>(pieces));
 }
 
 Mat<double> as_matrix(const Tensor& t, const std::string& name, const std::vector<int64_t>& shape) {
@@ -526,8 +549,8 @@ Tensor from_matrix(const Mat<double>& m, std::vector<int64_t> shape, DType dtype
   if (n != m.size())
     throw InputError(ctx + ": the " + std::to_string(m.rows()) + "x" + std::to_string(m.cols()) +
                      " matrix has " + std::to_string(m.size()) + " elements, the shape " + std::to_string(n));
-  // Mat is row-major, so m.data() is already in the tensor's C order.
-  return Tensor::from_doubles(dtype, std::move(shape), std::vector<double>(m.data(), m.data() + m.size()));
+  // Mat is row-major, so m.data() is already in the tensor's C order: converted straight from it.
+  return tensor_of(dtype, std::move(shape), std::span<const double>(m.data(), size_t(m.size())));
 }
 
 }  // namespace cwm::io

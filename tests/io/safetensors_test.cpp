@@ -4,14 +4,19 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <span>
+#include <string>
+#include <thread>
 
 #include "io/atomic_file.hpp"
 #include "model/config.hpp"
@@ -494,6 +499,65 @@ TEST(SafetensorsCorrupt, EveryTruncationIsRejected) {
   }
 }
 
+// ---------------------------------------------------------------- reading a file in place
+
+// Writes `bytes` to `path` as they are (no validation).
+void write_raw(const fs::path& path, const std::vector<std::byte>& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+}
+
+// read() maps the file and its tensors view the mapping: the same tensors as parse() of the same
+// bytes, and they stay valid when the File that read them is gone.
+TEST_F(SafetensorsFiles, ReadViewsTheMappedFileAndMatchesParse) {
+  const fs::path path = dir_ / "sample.safetensors";
+  const std::vector<std::byte> bytes = serialize(sample_file());
+  write_raw(path, bytes);
+  const File copied = parse(bytes, "copied");
+  Tensor kept;
+  {
+    const File mapped = read(path.string());
+    ASSERT_EQ(mapped.tensors.size(), copied.tensors.size());
+    EXPECT_EQ(mapped.metadata, copied.metadata);
+    for (const auto& [name, t] : mapped.tensors) {
+      EXPECT_TRUE(same_bits(t, copied.at(name))) << name;
+      EXPECT_TRUE(t.bytes.is_view()) << name;
+      EXPECT_FALSE(copied.at(name).bytes.is_view()) << name;
+    }
+    kept = mapped.at("b.f64");
+  }
+  EXPECT_TRUE(same_bits(kept, copied.at("b.f64")));
+  EXPECT_EQ(kept.to_doubles(), copied.at("b.f64").to_doubles());
+}
+
+// A file shorter than its header says is an InputError naming it, read from disk as from memory.
+TEST_F(SafetensorsFiles, EveryTruncatedFileIsRejectedByRead) {
+  const std::vector<std::byte> full = serialize(sample_file());
+  const fs::path path = dir_ / "prefix.safetensors";
+  for (size_t n = 0; n < full.size(); ++n) {
+    write_raw(path, std::vector<std::byte>(full.begin(), full.begin() + static_cast<std::ptrdiff_t>(n)));
+    try {
+      read(path.string());
+      ADD_FAILURE() << "read a prefix of " << n << " bytes";
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(path.string())) << n;
+    }
+  }
+}
+
+// What cannot be mapped (a FIFO) is read to its end, with the same result.
+TEST_F(SafetensorsFiles, ReadsAFileThatCannotBeMapped) {
+  const fs::path fifo = dir_ / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::vector<std::byte> bytes = serialize(sample_file());
+  std::thread writer([&] { write_raw(fifo, bytes); });
+  const File f = read(fifo.string());
+  writer.join();
+  const File copied = parse(bytes, "copied");
+  ASSERT_EQ(f.tensors.size(), copied.tensors.size());
+  for (const auto& [name, t] : f.tensors) EXPECT_TRUE(same_bits(t, copied.at(name))) << name;
+}
+
 // ---------------------------------------------------------------- atomic writes
 
 TEST_F(SafetensorsFiles, WriteAtomicWritesCompleteFileAndLeavesNoTemporary) {
@@ -552,6 +616,35 @@ TEST_F(SafetensorsFiles, WriteFileAtomicText) {
   std::string line;
   std::getline(in, line);
   EXPECT_EQ(line, "hello");
+}
+
+// The file write_atomic writes (header and tensors in one writev) is serialize()'s bytes.
+TEST_F(SafetensorsFiles, WriteAtomicWritesTheSerializedBytes) {
+  const fs::path path = dir_ / "sample.safetensors";
+  write_atomic(path.string(), sample_file());
+  std::ifstream in(path, std::ios::binary);
+  const std::string got((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::vector<std::byte> want = serialize(sample_file());
+  ASSERT_EQ(got.size(), want.size());
+  EXPECT_EQ(std::memcmp(got.data(), want.data(), want.size()), 0);
+}
+
+// More pieces than one writev takes (IOV_MAX, 1024 on Linux), empty ones among them.
+TEST_F(SafetensorsFiles, WriteFileAtomicPiecesConcatenatesThemAll) {
+  std::vector<std::vector<std::byte>> parts;
+  std::string want;
+  for (int i = 0; i < 3000; ++i) {
+    const std::string text = i % 7 == 0 ? "" : std::to_string(i) + ",";
+    want += text;
+    parts.emplace_back(reinterpret_cast<const std::byte*>(text.data()), reinterpret_cast<const std::byte*>(text.data()) + text.size());
+  }
+  std::vector<std::span<const std::byte>> pieces(parts.begin(), parts.end());
+  const std::string path = (dir_ / "pieces.txt").string();
+  write_file_atomic(path, std::span<const std::span<const std::byte>>(pieces));
+  std::ifstream in(path, std::ios::binary);
+  const std::string got((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(got, want);
+  EXPECT_FALSE(fs::exists(temporary_path_for(path)));
 }
 
 }  // namespace
