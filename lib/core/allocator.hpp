@@ -16,11 +16,9 @@ void tune_allocator_for_batches();
 // Backs the next `bytes` of the heap with transparent huge pages (madvise; the machines' THP mode
 // is "madvise"). A short process such as `cwm rollout` at B = 1 spends most of its time in page
 // faults, about 9 us each on this project's VMs, one per fresh 4 KiB page of the weights it reads,
-// parses and copies (some 700 in all); one 2 MiB fault replaces 512 of them. The heap's stretch
-// below its first 2 MiB boundary is set aside unused, so that the blocks allocated next are on
-// huge pages (address space, at most 2 MiB, no memory). Called by the cwm executables at
-// start-up, after tune_allocator_for_batches. Best effort: without THP nothing changes. It
-// changes no result.
+// parses and copies (some 700 in all); one 2 MiB fault replaces 512 of them. Called by the cwm
+// executables at start-up, after tune_allocator_for_batches. Best effort: without THP nothing
+// changes. It changes no result.
 void back_heap_with_huge_pages(std::size_t bytes);
 
 }  // namespace cwm

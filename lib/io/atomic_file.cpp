@@ -1,16 +1,12 @@
 #include "io/atomic_file.hpp"
 
 #include <fcntl.h>
-#include <limits.h>
-#include <sys/uio.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <system_error>
-#include <vector>
 
 #include "core/types.hpp"
 
@@ -64,36 +60,21 @@ std::string temporary_path_for(const std::string& path) {
 }
 
 void write_file_atomic(const std::string& path, std::span<const std::byte> bytes) {
-  const std::span<const std::byte> one[] = {bytes};
-  write_file_atomic(path, std::span<const std::span<const std::byte>>(one));
-}
-
-void write_file_atomic(const std::string& path, std::span<const std::span<const std::byte>> pieces) {
   const std::string tmp = temporary_path_for(path);
   Fd out;
   out.fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (out.fd < 0) fail(path, tmp, errno_text("open"));
 
-  std::vector<iovec> iov;
-  iov.reserve(pieces.size());
-  for (const auto& piece : pieces)
-    if (!piece.empty()) iov.push_back({const_cast<std::byte*>(piece.data()), piece.size()});
-  // writev takes at most IOV_MAX pieces and may write fewer bytes than asked: resume after them.
-  size_t next = 0;
-  while (next < iov.size()) {
-    const int count = static_cast<int>(std::min<size_t>(iov.size() - next, IOV_MAX));
-    const ssize_t n = ::writev(out.fd, iov.data() + next, count);
+  const std::byte* p = bytes.data();
+  size_t left = bytes.size();
+  while (left > 0) {
+    const ssize_t n = ::write(out.fd, p, left);
     if (n < 0) {
       if (errno == EINTR) continue;
       fail(path, tmp, errno_text("write"));
     }
-    for (size_t done = static_cast<size_t>(n); done > 0;) {
-      const size_t step = std::min(done, iov[next].iov_len);
-      iov[next].iov_base = static_cast<std::byte*>(iov[next].iov_base) + step;
-      iov[next].iov_len -= step;
-      done -= step;
-      if (iov[next].iov_len == 0) ++next;
-    }
+    p += n;
+    left -= static_cast<size_t>(n);
   }
   if (::fsync(out.fd) != 0) fail(path, tmp, errno_text("fsync"));
   // close() can report a deferred write error (e.g. on network filesystems): check it.

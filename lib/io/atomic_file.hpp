@@ -16,9 +16,6 @@ std::string temporary_path_for(const std::string& path);
 // Writes `bytes` to `path` atomically. On any error the temporary is removed and a
 // cwm::InputError naming `path` and the cause is thrown; the target is left untouched.
 void write_file_atomic(const std::string& path, std::span<const std::byte> bytes);
-// The same for the concatenation of `pieces`, written with writev: a file made of parts (a
-// safetensors header and each tensor's data) needs no buffer holding all of them.
-void write_file_atomic(const std::string& path, std::span<const std::span<const std::byte>> pieces);
 void write_file_atomic(const std::string& path, std::string_view text);
 
 // The same publication for a file another writer has already written completely at `written`

@@ -7,8 +7,8 @@
 // While a MappedFile lives, its bytes are those of the file as it was opened. Replacing the file
 // by a rename, as every writer of this project does (io/atomic_file.hpp), leaves the mapped
 // inode intact; truncating it in place would make the lost pages fault (SIGBUS), as with any
-// mapped file, which is why the readers keep mappings only as long as they parse (the tensors of
-// io::read hold theirs until they are dropped).
+// mapped file, which is why a reader keeps the mapping only while it parses (io::read copies the
+// tensors out and drops it).
 #pragma once
 #include <cstddef>
 #include <memory>

@@ -6,12 +6,15 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <span>
 #include <string_view>
 
 #include "io/atomic_file.hpp"
 #include "io/json_excerpt.hpp"
+#include "io/mapped_file.hpp"
 
 namespace cwm::io {
 
@@ -218,7 +221,7 @@ void check_no_overlap(std::vector<Range> ranges, const std::string& what) {
 }
 
 template <class T>
-void append_values(std::vector<double>& out, const TensorBytes& bytes) {
+void append_values(std::vector<double>& out, const std::vector<std::byte>& bytes) {
   const size_t n = bytes.size() / sizeof(T);
   out.reserve(n);
   for (size_t i = 0; i < n; ++i) {
@@ -390,19 +393,19 @@ Tensor Tensor::from_int64(DType dtype, std::vector<int64_t> shape, const std::ve
   const int64_t n = checked_numel(shape, ctx);
   if (static_cast<int64_t>(v.size()) != n)
     throw InputError(ctx + ": got " + std::to_string(v.size()) + " values for " + std::to_string(n) + " elements");
-  std::vector<std::byte> bytes(static_cast<size_t>(n) * dtype_size(dtype));
+  Tensor t{dtype, std::move(shape), std::vector<std::byte>(static_cast<size_t>(n) * dtype_size(dtype))};
   const int64_t hi = dtype == DType::U8 ? 255 : 1;
   for (size_t i = 0; i < v.size(); ++i) {
     if (dtype == DType::I64) {
-      store<int64_t>(bytes, i, v[i]);
+      store<int64_t>(t.bytes, i, v[i]);
       continue;
     }
     if (v[i] < 0 || v[i] > hi)
       throw InputError(ctx + ": value " + std::to_string(v[i]) + " at index " + std::to_string(i) +
                        " is not representable");
-    store<uint8_t>(bytes, i, static_cast<uint8_t>(v[i]));
+    store<uint8_t>(t.bytes, i, static_cast<uint8_t>(v[i]));
   }
-  return Tensor{dtype, std::move(shape), std::move(bytes)};
+  return t;
 }
 
 const Tensor& File::at(const std::string& name) const {
@@ -414,9 +417,8 @@ const Tensor& File::at(const std::string& name) const {
 
 namespace {
 
-// The one parser of both `parse`s: every check, then each tensor's bytes, copied when `owner` is
-// null, else viewed in `bytes`, which `owner` keeps alive.
-File parse_bytes(std::span<const std::byte> bytes, const std::string& what, const std::shared_ptr<const MappedFile>& owner) {
+// `parse` of any bytes (a vector, or a mapped file's: io::read).
+File parse_bytes(std::span<const std::byte> bytes, const std::string& what) {
   if (bytes.size() < 8)
     throw InputError(what + ": file is " + std::to_string(bytes.size()) +
                      " bytes, shorter than the 8-byte header length");
@@ -451,11 +453,10 @@ File parse_bytes(std::span<const std::byte> bytes, const std::string& what, cons
   }
   check_no_overlap(ranges, what);
 
-  // Only now, with every range checked against data_size, are the bytes copied or viewed.
+  // Only now, with every range checked against data_size, are the bytes copied.
   for (const Range& r : ranges) {
     Tensor& t = f.tensors.at(*r.name);
-    if (owner) t.bytes = TensorBytes::view(owner, std::span<const std::byte>(data + r.begin, data + r.end));
-    else t.bytes = std::vector<std::byte>(data + r.begin, data + r.end);
+    t.bytes.assign(data + r.begin, data + r.end);
     if (t.dtype == DType::BOOL)
       for (std::byte b : t.bytes)
         if (b != std::byte{0} && b != std::byte{1})
@@ -467,20 +468,13 @@ File parse_bytes(std::span<const std::byte> bytes, const std::string& what, cons
 
 }  // namespace
 
-File parse(const std::vector<std::byte>& bytes, const std::string& what) { return parse_bytes(bytes, what, nullptr); }
+File parse(const std::vector<std::byte>& bytes, const std::string& what) { return parse_bytes(bytes, what); }
 
-File parse(std::shared_ptr<const MappedFile> file, const std::string& what) {
-  const std::span<const std::byte> bytes = file->bytes();
-  return parse_bytes(bytes, what, file);
-}
+// Parsed from the file's mapping (io/mapped_file.hpp), which is dropped on return: the tensors
+// hold copies, made straight from the page cache instead of from a read buffer's fresh pages.
+File read(const std::string& path) { return parse_bytes(MappedFile::open(path)->bytes(), path); }
 
-File read(const std::string& path) { return parse(MappedFile::open(path), path); }
-
-namespace {
-
-// The 8-byte header length and the header (padded so that the data start 8-byte aligned), after
-// checking every tensor: what precedes the tensors' bytes, in name order, in the file.
-std::vector<std::byte> serialized_header(const File& f) {
+std::vector<std::byte> serialize(const File& f) {
   json header = json::object();
   uint64_t offset = 0;
   // std::map iterates in name order, which fixes the data layout (and makes output reproducible).
@@ -502,31 +496,19 @@ std::vector<std::byte> serialized_header(const File& f) {
   // Pad with spaces (valid JSON whitespace) so the data buffer starts 8-byte aligned.
   text.append((8 - text.size() % 8) % 8, ' ');
 
-  std::vector<std::byte> out(8 + text.size());
+  std::vector<std::byte> out(8 + text.size() + offset);
   const uint64_t n = text.size();
   std::memcpy(out.data(), &n, 8);
   std::memcpy(out.data() + 8, text.data(), text.size());
-  return out;
-}
-
-}  // namespace
-
-std::vector<std::byte> serialize(const File& f) {
-  std::vector<std::byte> out = serialized_header(f);
-  size_t size = out.size();
-  for (const auto& [name, t] : f.tensors) size += t.bytes.size();
-  out.reserve(size);
-  for (const auto& [name, t] : f.tensors) out.insert(out.end(), t.bytes.begin(), t.bytes.end());
+  std::byte* data = out.data() + 8 + text.size();
+  for (const auto& [name, t] : f.tensors) data = std::copy(t.bytes.begin(), t.bytes.end(), data);
   return out;
 }
 
 void write_atomic(const std::string& path, const File& f) {
-  // The header first (it checks the File: an invalid one fails before any file is created), then
-  // the header and each tensor's bytes in one writev, without a buffer holding the whole file.
-  const std::vector<std::byte> header = serialized_header(f);
-  std::vector<std::span<const std::byte>> pieces{std::span<const std::byte>(header)};
-  for (const auto& [name, t] : f.tensors) pieces.push_back(t.bytes.span());
-  write_file_atomic(path, std::span<const std::span<const std::byte>>(pieces));
+  // Serialize first: an invalid File then fails before any file is created.
+  const std::vector<std::byte> bytes = serialize(f);
+  write_file_atomic(path, std::span<const std::byte>(bytes));
 }
 
 Mat<double> as_matrix(const Tensor& t, const std::string& name, const std::vector<int64_t>& shape) {

@@ -7,13 +7,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
-#include <memory>
 #include <string>
 #include <vector>
 
 #include "core/types.hpp"
-#include "io/mapped_file.hpp"
-#include "io/tensor_bytes.hpp"
 
 namespace cwm::io {
 
@@ -25,7 +22,7 @@ size_t dtype_size(DType t);
 struct Tensor {
   DType dtype = DType::F64;
   std::vector<int64_t> shape;
-  TensorBytes bytes;  // little-endian raw data, numel * dtype_size bytes (io::read: a view of the file)
+  std::vector<std::byte> bytes;  // little-endian raw data, numel * dtype_size bytes
 
   int64_t numel() const;
   // Values converted to double (any dtype) / int64 (integer and bool dtypes only).
@@ -48,13 +45,8 @@ struct File {
   const Tensor& at(const std::string& name) const;
 };
 
-// The file at `path`, mapped (io/mapped_file.hpp); its tensors are views of the mapping, which
-// they keep alive.
 File read(const std::string& path);
-// `bytes` parsed; the tensors own copies of their data.
 File parse(const std::vector<std::byte>& bytes, const std::string& what);
-// `file` parsed in place: the same checks, and the tensors are views of its bytes.
-File parse(std::shared_ptr<const MappedFile> file, const std::string& what);
 std::vector<std::byte> serialize(const File& f);
 // Writes to a temporary file beside `path` and renames it: never a partial output.
 void write_atomic(const std::string& path, const File& f);

@@ -38,9 +38,8 @@ io::Tensor to_tensor(const py::handle& obj, const std::string& name) {
   io::Tensor t;
   t.dtype = dtype_of(a.dtype(), name);
   for (py::ssize_t i = 0; i < a.ndim(); ++i) t.shape.push_back(static_cast<int64_t>(a.shape(i)));
-  std::vector<std::byte> bytes(static_cast<size_t>(a.nbytes()));
-  if (a.nbytes() > 0) std::memcpy(bytes.data(), a.data(), static_cast<size_t>(a.nbytes()));
-  t.bytes = std::move(bytes);
+  t.bytes.resize(static_cast<size_t>(a.nbytes()));
+  if (a.nbytes() > 0) std::memcpy(t.bytes.data(), a.data(), static_cast<size_t>(a.nbytes()));
   return t;
 }
 

@@ -14,7 +14,6 @@
 #include <iterator>
 #include <limits>
 #include <nlohmann/json.hpp>
-#include <span>
 #include <string>
 #include <thread>
 
@@ -507,27 +506,17 @@ void write_raw(const fs::path& path, const std::vector<std::byte>& bytes) {
   out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
 }
 
-// read() maps the file and its tensors view the mapping: the same tensors as parse() of the same
-// bytes, and they stay valid when the File that read them is gone.
-TEST_F(SafetensorsFiles, ReadViewsTheMappedFileAndMatchesParse) {
+// read() parses the file's mapping: the same tensors and metadata as parse() of the same bytes.
+TEST_F(SafetensorsFiles, ReadOfTheMappedFileMatchesParse) {
   const fs::path path = dir_ / "sample.safetensors";
   const std::vector<std::byte> bytes = serialize(sample_file());
   write_raw(path, bytes);
   const File copied = parse(bytes, "copied");
-  Tensor kept;
-  {
-    const File mapped = read(path.string());
-    ASSERT_EQ(mapped.tensors.size(), copied.tensors.size());
-    EXPECT_EQ(mapped.metadata, copied.metadata);
-    for (const auto& [name, t] : mapped.tensors) {
-      EXPECT_TRUE(same_bits(t, copied.at(name))) << name;
-      EXPECT_TRUE(t.bytes.is_view()) << name;
-      EXPECT_FALSE(copied.at(name).bytes.is_view()) << name;
-    }
-    kept = mapped.at("b.f64");
-  }
-  EXPECT_TRUE(same_bits(kept, copied.at("b.f64")));
-  EXPECT_EQ(kept.to_doubles(), copied.at("b.f64").to_doubles());
+  const File mapped = read(path.string());
+  ASSERT_EQ(mapped.tensors.size(), copied.tensors.size());
+  EXPECT_EQ(mapped.metadata, copied.metadata);
+  EXPECT_EQ(mapped.source, path.string());
+  for (const auto& [name, t] : mapped.tensors) EXPECT_TRUE(same_bits(t, copied.at(name))) << name;
 }
 
 // A file shorter than its header says is an InputError naming it, read from disk as from memory.
@@ -618,7 +607,7 @@ TEST_F(SafetensorsFiles, WriteFileAtomicText) {
   EXPECT_EQ(line, "hello");
 }
 
-// The file write_atomic writes (header and tensors in one writev) is serialize()'s bytes.
+// The file write_atomic writes is serialize()'s bytes.
 TEST_F(SafetensorsFiles, WriteAtomicWritesTheSerializedBytes) {
   const fs::path path = dir_ / "sample.safetensors";
   write_atomic(path.string(), sample_file());
@@ -627,24 +616,6 @@ TEST_F(SafetensorsFiles, WriteAtomicWritesTheSerializedBytes) {
   const std::vector<std::byte> want = serialize(sample_file());
   ASSERT_EQ(got.size(), want.size());
   EXPECT_EQ(std::memcmp(got.data(), want.data(), want.size()), 0);
-}
-
-// More pieces than one writev takes (IOV_MAX, 1024 on Linux), empty ones among them.
-TEST_F(SafetensorsFiles, WriteFileAtomicPiecesConcatenatesThemAll) {
-  std::vector<std::vector<std::byte>> parts;
-  std::string want;
-  for (int i = 0; i < 3000; ++i) {
-    const std::string text = i % 7 == 0 ? "" : std::to_string(i) + ",";
-    want += text;
-    parts.emplace_back(reinterpret_cast<const std::byte*>(text.data()), reinterpret_cast<const std::byte*>(text.data()) + text.size());
-  }
-  std::vector<std::span<const std::byte>> pieces(parts.begin(), parts.end());
-  const std::string path = (dir_ / "pieces.txt").string();
-  write_file_atomic(path, std::span<const std::span<const std::byte>>(pieces));
-  std::ifstream in(path, std::ios::binary);
-  const std::string got((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  EXPECT_EQ(got, want);
-  EXPECT_FALSE(fs::exists(temporary_path_for(path)));
 }
 
 }  // namespace
