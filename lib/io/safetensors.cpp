@@ -5,15 +5,16 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <span>
 #include <string_view>
 
 #include "io/atomic_file.hpp"
 #include "io/json_excerpt.hpp"
+#include "io/mapped_file.hpp"
 
 namespace cwm::io {
 
@@ -341,12 +342,15 @@ std::vector<int64_t> Tensor::to_int64() const {
   return out;
 }
 
-Tensor Tensor::from_doubles(DType dtype, std::vector<int64_t> shape, const std::vector<double>& v) {
+namespace {
+
+// Tensor::from_doubles of any contiguous values (from_matrix's come from a matrix, not a vector).
+Tensor tensor_of(DType dtype, std::vector<int64_t> shape, std::span<const double> v) {
   const std::string ctx = "from_doubles(" + dtype_name(dtype) + ", " + shape_string(shape) + ")";
   const int64_t n = checked_numel(shape, ctx);
   if (static_cast<int64_t>(v.size()) != n)
     throw InputError(ctx + ": got " + std::to_string(v.size()) + " values for " + std::to_string(n) + " elements");
-  Tensor t{dtype, std::move(shape), std::vector<std::byte>(static_cast<size_t>(n) * dtype_size(dtype))};
+  std::vector<std::byte> bytes(static_cast<size_t>(n) * dtype_size(dtype));
   // Integer dtypes take only values they represent exactly: a silent truncation of 0.5 or 300
   // would corrupt a file without anyone noticing.
   auto integral_in = [&](size_t i, double lo, double hi) {
@@ -356,24 +360,30 @@ Tensor Tensor::from_doubles(DType dtype, std::vector<int64_t> shape, const std::
   };
   for (size_t i = 0; i < v.size(); ++i) {
     switch (dtype) {
-      case DType::F64: store<double>(t.bytes, i, v[i]); break;
-      case DType::F32: store<float>(t.bytes, i, static_cast<float>(v[i])); break;
+      case DType::F64: store<double>(bytes, i, v[i]); break;
+      case DType::F32: store<float>(bytes, i, static_cast<float>(v[i])); break;
       case DType::I64:
         // 2^63 itself is not an int64; -2^63 is.
         integral_in(i, -9223372036854775808.0, 9223372036854774784.0);
-        store<int64_t>(t.bytes, i, static_cast<int64_t>(v[i]));
+        store<int64_t>(bytes, i, static_cast<int64_t>(v[i]));
         break;
       case DType::U8:
         integral_in(i, 0, 255);
-        store<uint8_t>(t.bytes, i, static_cast<uint8_t>(v[i]));
+        store<uint8_t>(bytes, i, static_cast<uint8_t>(v[i]));
         break;
       case DType::BOOL:
         integral_in(i, 0, 1);
-        store<uint8_t>(t.bytes, i, static_cast<uint8_t>(v[i]));
+        store<uint8_t>(bytes, i, static_cast<uint8_t>(v[i]));
         break;
     }
   }
-  return t;
+  return Tensor{dtype, std::move(shape), std::move(bytes)};
+}
+
+}  // namespace
+
+Tensor Tensor::from_doubles(DType dtype, std::vector<int64_t> shape, const std::vector<double>& v) {
+  return tensor_of(dtype, std::move(shape), std::span<const double>(v));
 }
 
 Tensor Tensor::from_int64(DType dtype, std::vector<int64_t> shape, const std::vector<int64_t>& v) {
@@ -405,7 +415,10 @@ const Tensor& File::at(const std::string& name) const {
   return it->second;
 }
 
-File parse(const std::vector<std::byte>& bytes, const std::string& what) {
+namespace {
+
+// `parse` of any bytes (a vector, or a mapped file's: io::read).
+File parse_bytes(std::span<const std::byte> bytes, const std::string& what) {
   if (bytes.size() < 8)
     throw InputError(what + ": file is " + std::to_string(bytes.size()) +
                      " bytes, shorter than the 8-byte header length");
@@ -453,21 +466,13 @@ File parse(const std::vector<std::byte>& bytes, const std::string& what) {
   return f;
 }
 
-File read(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": cannot read: is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open for reading");
-  std::vector<std::byte> bytes;
-  if (auto size = std::filesystem::file_size(path, ec); !ec) bytes.reserve(size);
-  char buf[1 << 16];
-  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-    const auto* b = reinterpret_cast<const std::byte*>(buf);
-    bytes.insert(bytes.end(), b, b + in.gcount());
-  }
-  if (in.bad()) throw InputError(path + ": read error");
-  return parse(bytes, path);
-}
+}  // namespace
+
+File parse(const std::vector<std::byte>& bytes, const std::string& what) { return parse_bytes(bytes, what); }
+
+// Parsed from the file's mapping (io/mapped_file.hpp), which is dropped on return: the tensors
+// hold copies, made straight from the page cache instead of from a read buffer's fresh pages.
+File read(const std::string& path) { return parse_bytes(MappedFile::open(path)->bytes(), path); }
 
 std::vector<std::byte> serialize(const File& f) {
   json header = json::object();
@@ -526,8 +531,8 @@ Tensor from_matrix(const Mat<double>& m, std::vector<int64_t> shape, DType dtype
   if (n != m.size())
     throw InputError(ctx + ": the " + std::to_string(m.rows()) + "x" + std::to_string(m.cols()) +
                      " matrix has " + std::to_string(m.size()) + " elements, the shape " + std::to_string(n));
-  // Mat is row-major, so m.data() is already in the tensor's C order.
-  return Tensor::from_doubles(dtype, std::move(shape), std::vector<double>(m.data(), m.data() + m.size()));
+  // Mat is row-major, so m.data() is already in the tensor's C order: converted straight from it.
+  return tensor_of(dtype, std::move(shape), std::span<const double>(m.data(), size_t(m.size())));
 }
 
 }  // namespace cwm::io
