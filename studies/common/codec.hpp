@@ -5,7 +5,13 @@
 //     and dense Eigen matrices, element by element (sizes first);
 //   - structs that list their fields once: CWM_CODEC_FIELDS(a, b, c) inside the struct, or, for
 //     a struct of a lower layer that must not know the codec, a free function codec_fields(s)
-//     returning std::tie of its fields, found by argument-dependent lookup.
+//     returning std::tie of its fields, found by argument-dependent lookup;
+//   - classes whose state follows from their constructor's arguments (CWM_CODEC_REBUILT_FROM:
+//     private tables derived from a few numbers, e.g. a fit's basis), encoded as those arguments
+//     and decoded by constructing anew.
+// Decoding creates values (a vector's elements, an optional's value) default-constructed, or, for
+// a type without a default constructor, from the placeholder CWM_CODEC_BLANK names, which decode
+// then overwrites.
 // The bytes stay within one build on one machine kind (the ranks of one run): no endianness or
 // versioning, which is what makes it small. Decoding checks every length against what is left,
 // so truncated or corrupt bytes are a cwm::InputError, never a read past the end.
@@ -41,6 +47,21 @@
   auto codec_fields(CodecT& v) {                                                     \
     return std::tie(__VA_ARGS__);                                                    \
   }
+
+// At namespace scope of `Type`'s namespace: `Type` is encoded as the constructor arguments its
+// accessors return, and decoded as Type(arguments...), e.g.
+//   CWM_CODEC_REBUILT_FROM(HodgeBasis, b, b.dim(), b.phi_degree(), b.curl_degree(), b.radius(), b.boundary())
+#define CWM_CODEC_REBUILT_FROM(Type, v, ...)                                         \
+  template <class CodecT>                                                            \
+    requires std::same_as<std::remove_const_t<CodecT>, Type>                         \
+  auto codec_rebuild_args(CodecT& v) {                                               \
+    return std::make_tuple(__VA_ARGS__);                                             \
+  }
+
+// At namespace scope of `Type`'s namespace, for a type without a default constructor: the
+// placeholder decode creates before it decodes into it (its every encoded part is overwritten).
+#define CWM_CODEC_BLANK(Type, ...)                                                   \
+  inline Type codec_blank(std::type_identity<Type>) { return __VA_ARGS__; }
 
 namespace cwm::study::codec {
 
@@ -88,6 +109,20 @@ template <class T>
 concept HasFreeFields = requires(T& t) { codec_fields(t); };
 template <class T>
 concept HasFields = HasMemberFields<T> || HasFreeFields<T>;
+template <class T>
+concept RebuiltFromArgs = requires(T& t) { codec_rebuild_args(t); };
+template <class T>
+concept HasBlank = requires { codec_blank(std::type_identity<T>{}); };
+
+// The value decode starts from when it must create one.
+template <class T>
+T blank() {
+  if constexpr (std::default_initializable<T>) return T{};
+  else {
+    static_assert(HasBlank<T>, "codec: a type without a default constructor needs CWM_CODEC_BLANK");
+    return codec_blank(std::type_identity<T>{});
+  }
+}
 
 template <class T>
 auto fields_of(T& v) {
@@ -118,6 +153,8 @@ template <class T>
 void encode(Writer& w, const T& v) {
   if constexpr (HasFields<T>) {
     std::apply([&](const auto&... f) { (encode(w, f), ...); }, fields_of(v));
+  } else if constexpr (RebuiltFromArgs<T>) {
+    encode(w, codec_rebuild_args(v));
   } else if constexpr (std::is_same_v<T, std::string>) {
     const std::uint64_t n = v.size();
     w.raw(&n, sizeof n);
@@ -157,6 +194,10 @@ template <class T>
 void decode(Reader& r, T& v) {
   if constexpr (HasFields<T>) {
     std::apply([&](auto&... f) { (decode(r, f), ...); }, fields_of(v));
+  } else if constexpr (RebuiltFromArgs<T>) {
+    auto args = codec_rebuild_args(std::as_const(v));  // the argument types, from the value at hand
+    decode(r, args);
+    v = std::make_from_tuple<T>(std::move(args));
   } else if constexpr (std::is_same_v<T, std::string>) {
     v.resize(r.length(1));
     r.raw(v.data(), v.size());
@@ -168,14 +209,26 @@ void decode(Reader& r, T& v) {
       v[i] = byte != 0;
     }
   } else if constexpr (IsVector<T>::value) {
+    using E = typename T::value_type;
     v.clear();
-    v.resize(r.length(std::is_empty_v<typename T::value_type> ? 0 : 1));
-    for (auto& e : v) decode(r, e);
+    const std::size_t n = r.length(std::is_empty_v<E> ? 0 : 1);
+    if constexpr (std::default_initializable<E>) {
+      v.resize(n);
+      for (auto& e : v) decode(r, e);
+    } else {
+      v.reserve(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        E e = blank<E>();
+        decode(r, e);
+        v.push_back(std::move(e));
+      }
+    }
   } else if constexpr (IsMap<T>::value) {
     v.clear();
     const std::size_t n = r.length(1);
     for (std::size_t i = 0; i < n; ++i) {
-      std::pair<typename T::key_type, typename T::mapped_type> e;
+      std::pair<typename T::key_type, typename T::mapped_type> e{blank<typename T::key_type>(),
+                                                                 blank<typename T::mapped_type>()};
       decode(r, e);
       v.insert(v.end(), std::move(e));
     }
@@ -189,7 +242,7 @@ void decode(Reader& r, T& v) {
     std::uint8_t has = 0;
     r.raw(&has, 1);
     if (has) {
-      typename T::value_type x{};
+      typename T::value_type x = blank<typename T::value_type>();
       decode(r, x);
       v = std::move(x);
     } else {
@@ -224,7 +277,7 @@ std::vector<std::byte> to_bytes(const T& v) {
 template <class T>
 T from_bytes(std::span<const std::byte> bytes) {
   Reader r(bytes);
-  T v{};
+  T v = blank<T>();
   decode(r, v);
   if (!r.done()) throw InputError("codec: bytes left over after decoding (a type mismatch)");
   return v;
