@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "common/memory_files.hpp"
 #include "common/provenance.hpp"
 #include "core/types.hpp"
 
@@ -120,37 +121,57 @@ CsvWriter::CsvWriter(const std::filesystem::path& path, const CsvHeader& header,
   meta.insert(meta.end(), header.extra.begin(), header.extra.end());
   for (const auto& [k, v] : meta) check_meta(k, v);
 
-  out_.open(path_, std::ios::binary | std::ios::trunc);
-  if (!out_) throw InputError("cannot write " + path_.string());
-  for (const auto& [k, v] : meta) out_ << "# " << k << ": " << v << '\n';
-  for (size_t i = 0; i < columns_.size(); ++i) out_ << (i ? "," : "") << columns_[i];
-  out_ << '\n';
+  memory_ = memory_files::held(path_);
+  if (!memory_) {
+    file_.open(path_, std::ios::binary | std::ios::trunc);
+    if (!file_) throw InputError("cannot write " + path_.string());
+  }
+  open_ = true;
+  for (const auto& [k, v] : meta) out() << "# " << k << ": " << v << '\n';
+  for (size_t i = 0; i < columns_.size(); ++i) out() << (i ? "," : "") << columns_[i];
+  out() << '\n';
 }
 
 CsvWriter::~CsvWriter() {
-  if (out_.is_open()) out_.close();
+  try {
+    finish();
+  } catch (...) {  // silently, as documented: close() is where errors are reported
+  }
 }
 
 void CsvWriter::row(std::initializer_list<Cell> cells) { row(std::vector<Cell>(cells)); }
 
 void CsvWriter::row(const std::vector<Cell>& cells) {
-  if (!out_.is_open()) throw InputError("CSV " + path_.string() + " was already closed");
+  if (!open_) throw InputError("CSV " + path_.string() + " was already closed");
   if (cells.size() != columns_.size())
     throw InputError("CSV " + path_.string() + ": a row of " + std::to_string(cells.size()) +
                      " cells for " + std::to_string(columns_.size()) + " columns");
-  for (size_t i = 0; i < cells.size(); ++i) out_ << (i ? "," : "") << csv_escape(cells[i].text());
-  out_ << '\n';
+  for (size_t i = 0; i < cells.size(); ++i) out() << (i ? "," : "") << csv_escape(cells[i].text());
+  out() << '\n';
+}
+
+void CsvWriter::finish() {
+  if (!open_) return;
+  open_ = false;
+  if (memory_) {
+    memory_files::put(path_, text_.str());
+    return;
+  }
+  file_.close();
 }
 
 void CsvWriter::close() {
-  if (!out_.is_open()) return;
-  out_.flush();
-  const bool ok = static_cast<bool>(out_);
-  out_.close();
-  if (!ok || out_.fail()) throw InputError("writing " + path_.string() + " failed");
+  if (!open_) return;
+  if (memory_) return finish();
+  file_.flush();
+  const bool ok = static_cast<bool>(file_);
+  finish();
+  if (!ok || file_.fail()) throw InputError("writing " + path_.string() + " failed");
 }
 
 CsvTable CsvTable::read(const std::filesystem::path& path) {
+  std::string held;
+  if (memory_files::get(path, held)) return parse(held, path.string());
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("cannot read " + path.string());
   std::stringstream ss;

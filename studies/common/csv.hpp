@@ -10,6 +10,7 @@
 #include <fstream>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -57,7 +58,9 @@ class Cell {
 };
 
 // Writes one study CSV. Rows must have exactly one cell per column. close() flushes and throws
-// on an I/O error; the destructor closes silently if close() was not called.
+// on an I/O error; the destructor closes silently if close() was not called. A path inside an
+// in-memory OutputDir (an MPI rank other than 0, memory_files.hpp) is written to memory: the
+// text is stored there on close.
 class CsvWriter {
  public:
   CsvWriter(const std::filesystem::path& path, const CsvHeader& header,
@@ -73,16 +76,22 @@ class CsvWriter {
   const std::vector<std::string>& columns() const { return columns_; }
 
  private:
+  std::ostream& out() { return memory_ ? static_cast<std::ostream&>(text_) : file_; }
+  void finish();  // closes the file, or stores the text
+
   std::filesystem::path path_;
   std::vector<std::string> columns_;
-  std::ofstream out_;
+  bool memory_ = false, open_ = false;
+  std::ofstream file_;
+  std::ostringstream text_;
 };
 
 // A study CSV read back: the `# key: value` lines, the header row and the cells as text.
 class CsvTable {
  public:
-  // Reads `path`; throws cwm::InputError naming the file and line on a malformed file
-  // (no header row, a row of the wrong width, duplicate column names).
+  // Reads `path` (from memory if CsvWriter wrote it there, memory_files.hpp); throws
+  // cwm::InputError naming the file and line on a malformed file (no header row, a row of the
+  // wrong width, duplicate column names).
   static CsvTable read(const std::filesystem::path& path);
   // Parses CSV text (what read() does after loading the file); `what` names it in errors.
   static CsvTable parse(std::string_view text, const std::string& what);

@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "common/csv.hpp"
+#include "common/memory_files.hpp"
 #include "core/types.hpp"
 #include "distributed/communicator.hpp"
 
@@ -211,8 +212,10 @@ std::string gnuplot_script(const Figure& fig, const PlotInputs& in, const std::s
 
 RenderedFigure render(const Figure& fig, const fs::path& stem) {
   if (fig.series.empty()) throw InputError("figure '" + fig.title + "' has no series");
-  // Under MPI only rank 0 draws (and publishes): nothing reads a figure back.
-  if (!dist::is_root()) return {fs::path(stem.string() + ".png"), fs::path(stem.string() + ".svg")};
+  // Under MPI only rank 0 draws (and publishes): nothing reads a figure back. The other ranks'
+  // OutputDir is in memory, which holds CSVs only.
+  if (!dist::is_root() || memory_files::held(stem))
+    return {fs::path(stem.string() + ".png"), fs::path(stem.string() + ".svg")};
   TempDir tmp;
   PlotInputs in;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo, y_lo = lo, y_hi = -lo;

@@ -8,6 +8,7 @@
 #include <string_view>
 #include <system_error>
 
+#include "common/memory_files.hpp"
 #include "core/types.hpp"
 #include "distributed/communicator.hpp"
 #include "io/atomic_file.hpp"
@@ -37,24 +38,23 @@ void remove_dead_stagings(const fs::path& dir) {
 
 }  // namespace
 
-OutputDir::OutputDir(fs::path final_dir) : final_(std::move(final_dir)) {
+OutputDir::OutputDir(fs::path final_dir)
+    : OutputDir(std::move(final_dir), dist::is_root() ? Where::Files : Where::Memory) {}
+
+OutputDir::OutputDir(fs::path final_dir, Where where) : final_(std::move(final_dir)), where_(where) {
   if (final_.empty()) throw InputError("the output directory is empty");
-  std::error_code ec;
-  if (!dist::is_root()) {
-    // Under MPI only rank 0 publishes. The other ranks run the same code after each sweep,
-    // which may read back a CSV it wrote, so they stage into a private scratch directory
-    // outside the results, removed at the end and never published.
-    staging_ = fs::temp_directory_path() /
-               ("cwm-rank" + std::to_string(dist::rank()) + "-" + std::to_string(::getpid()));
-    fs::create_directory(staging_, ec);
-    if (ec) throw InputError("cannot create " + staging_.string() + ": " + ec.message());
+  staging_ = final_ / (std::string(kStagingPrefix) + std::to_string(::getpid()));
+  if (where_ == Where::Memory) {
+    // Under MPI the ranks other than 0 run the same code after each sweep, which may read back a
+    // CSV it wrote; they hold the files in memory and create nothing (not even final_dir).
+    memory_files::hold(staging_);
     return;
   }
+  std::error_code ec;
   fs::create_directories(final_, ec);
   if (ec || !fs::is_directory(final_))
     throw InputError("cannot create output directory " + final_.string() + ": " + ec.message());
   remove_dead_stagings(final_);
-  staging_ = final_ / (std::string(kStagingPrefix) + std::to_string(::getpid()));
   // A live staging directory with our pid can only be a second OutputDir on the same study in
   // this process; refusing it keeps the two runs from mixing their files.
   if (fs::exists(staging_))
@@ -65,6 +65,10 @@ OutputDir::OutputDir(fs::path final_dir) : final_(std::move(final_dir)) {
 
 OutputDir::~OutputDir() {
   if (committed_) return;
+  if (where_ == Where::Memory) {
+    memory_files::release(staging_);
+    return;
+  }
   std::error_code ec;
   fs::remove_all(staging_, ec);
 }
@@ -79,6 +83,12 @@ fs::path OutputDir::path(const std::string& filename) const {
 
 std::vector<std::string> OutputDir::commit() {
   if (committed_) throw InputError("output directory " + final_.string() + " was already committed");
+  if (where_ == Where::Memory) {
+    std::vector<std::string> names = memory_files::names(staging_);
+    memory_files::release(staging_);
+    committed_ = true;
+    return names;
+  }
   std::vector<std::string> names;
   for (const auto& entry : fs::directory_iterator(staging_)) {
     if (!entry.is_regular_file())
@@ -86,12 +96,6 @@ std::vector<std::string> OutputDir::commit() {
     names.push_back(entry.path().filename().string());
   }
   std::sort(names.begin(), names.end());
-  if (!dist::is_root()) {
-    std::error_code ec;
-    fs::remove_all(staging_, ec);
-    committed_ = true;
-    return names;
-  }
   for (const auto& name : names) io::publish_file_atomic((staging_ / name).string(), (final_ / name).string());
   fs::remove(staging_);
   committed_ = true;

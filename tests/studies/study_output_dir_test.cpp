@@ -1,11 +1,15 @@
 // Atomic study output: staged files are invisible until commit(); without commit the previous
-// results stay intact and the staging directory disappears.
+// results stay intact and the staging directory disappears. In memory (an MPI rank other than 0)
+// the study's CSVs are written and read back without a file or directory being created.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <stdexcept>
 
+#include "common/csv.hpp"
+#include "common/figure.hpp"
 #include "common/output_dir.hpp"
+#include "common/summary.hpp"
 #include "core/types.hpp"
 #include "studies/study_test_support.hpp"
 
@@ -104,6 +108,66 @@ TEST(StudyOutputDir, RejectsNamesOutsideTheStagingDirectory) {
   EXPECT_THROW(out.path(".hidden"), InputError);
   EXPECT_THROW(out.path(""), InputError);
   EXPECT_THROW(OutputDir second(scratch.path() / "x"), InputError);  // same study, same process
+}
+
+TEST(StudyOutputDir, InMemoryTheStudyReadsItsCsvBackAndNothingIsCreated) {
+  ScratchDir scratch;
+  const fs::path final_dir = scratch.path() / "results" / "rotation";
+  const CsvHeader header = make_header("rotation", 7);
+  std::vector<std::string> names;
+  {
+    OutputDir out(final_dir, OutputDir::Where::Memory);
+    EXPECT_TRUE(out.in_memory());
+    {
+      CsvWriter w(out.path("slopes.csv"), header, {"variant", "slope"});
+      w.row({"boris", 2.0});
+      w.row({"cayley", 0.1});
+      w.close();
+    }
+    {
+      CsvWriter unclosed(out.path("events.csv"), header, {"t"});
+      unclosed.row({0.5});
+    }  // stored on destruction, as a file would be flushed
+    Summary s;
+    s.add("order", 2.0, "the order");
+    s.write(out, header);
+    // The code after a sweep reads its CSV back: the same table as from a file.
+    const CsvTable t = CsvTable::read(out.path("slopes.csv"));
+    EXPECT_EQ(t.meta("study"), "rotation");
+    EXPECT_EQ(t.where("variant", "cayley").numbers("slope"), std::vector<double>{0.1});
+    EXPECT_EQ(CsvTable::read(out.path("events.csv")).rows(), 1u);
+    // A figure drawn from it is not drawn (only rank 0 draws).
+    Figure f;
+    f.title = "slopes";
+    f.series.push_back({out.path("slopes.csv"), "slope", "slope", {}, "", "s"});
+    render(f, out.path("slopes"));
+    names = out.commit();
+    // Committed: the memory is released.
+    EXPECT_THROW(CsvTable::read(out.path("missing.csv")), InputError);
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"events.csv", "slopes.csv", "summary.csv"}));
+  EXPECT_TRUE(listing(scratch.path()).empty()) << "an in-memory OutputDir created something";
+  // A staging path released by commit or destruction can be held again.
+  { OutputDir again(final_dir, OutputDir::Where::Memory); }
+  OutputDir third(final_dir, OutputDir::Where::Memory);
+  EXPECT_THROW(OutputDir(final_dir, OutputDir::Where::Memory), InputError);  // in use
+  EXPECT_TRUE(listing(scratch.path()).empty());
+}
+
+TEST(StudyOutputDir, InMemoryWithoutCommitForgetsTheFiles) {
+  ScratchDir scratch;
+  const fs::path final_dir = scratch.path() / "sampling";
+  fs::path csv;
+  {
+    OutputDir out(final_dir, OutputDir::Where::Memory);
+    csv = out.path("flat.csv");
+    CsvWriter w(csv, make_header("sampling", 1), {"x"});
+    w.row({1});
+    w.close();
+    EXPECT_EQ(CsvTable::read(csv).rows(), 1u);
+  }
+  EXPECT_THROW(CsvTable::read(csv), InputError);
+  EXPECT_TRUE(listing(scratch.path()).empty());
 }
 
 }  // namespace
