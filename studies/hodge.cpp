@@ -33,6 +33,8 @@
 
 #include "common/config_table.hpp"
 #include "common/csv.hpp"
+#include "common/distributed_for.hpp"
+#include "common/fits_codec.hpp"
 #include "common/hodge_verdict.hpp"
 #include "common/model_outputs.hpp"
 #include "common/figure.hpp"
@@ -40,6 +42,7 @@
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
 #include "common/provenance.hpp"
+#include "common/rank_session.hpp"
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
 #include "integrators/fits/ball_sampling.hpp"
@@ -74,7 +77,7 @@ struct Config {
 };
 
 // One (rollout, sample, t) of one scalar type: the reference's three ratios and its harmonic force.
-struct StepRecord {
+struct StepRecord {  // plain numbers: the codec sends its bytes
   double harmonic = 0, conservative = 0, solenoidal = 0, harmonic_force_max = 0;
 };
 
@@ -83,6 +86,7 @@ struct RolloutRecords {
   double hodge_loss_dbl = 0, hodge_loss_flt = 0;  // mean(harmonic^2) over all elements
   fits::ConservativityDefect defect;              // at the double rollout's points
   Mat<double> z_points, rw_points;                // [B H, D], [B H, K]
+  CWM_CODEC_FIELDS(dbl, flt, hodge_loss_dbl, hodge_loss_flt, defect, z_points, rw_points)
 };
 
 template <class T>
@@ -137,6 +141,7 @@ struct FitVerdict {
   std::optional<fits::HodgeFitResult> fit;  // no default state: set by fit_verdict()
   fits::ConservativityDefect defect;
   int phi_degree = 0, curl_degree = 0;
+  CWM_CODEC_FIELDS(fit, defect, phi_degree, curl_degree)
 };
 
 FitVerdict fit_verdict(const StudyModel& m, bool quick, std::uint64_t study_seed) {
@@ -169,6 +174,7 @@ struct ModelRun {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const RankSession ranks(argc, argv);
   Config cfg;
   const ConfigTable table = cfg.table();
   const StudyOptions opt = parse_cli(
@@ -197,12 +203,21 @@ int main(int argc, char** argv) {
     // Every model sees the same rollout seeds, hence the same starts, actions and draws.
     const size_t nm = models.size(), nr = size_t(cfg.rollouts);
     Progress progress("hodge", nm * (nr + 1));
-    parallel_for(nm * (nr + 1), opt.threads, [&](size_t i) {
-      const size_t k = i / (nr + 1), r = i % (nr + 1);
-      if (r < nr) runs[k].recs[r] = run_rollout(dbl[k], flt[k], cfg, derive_seed(opt.seed, r));
-      else runs[k].fit = fit_verdict(models[k], opt.quick, opt.seed);
-      progress.advance();
-    });
+    // Two sweeps over the ranks (and threads): the rollouts, then one hodge_fit verdict per model.
+    distributed_for(
+        nm * nr, opt.threads,
+        [&](size_t i) {
+          runs[i / nr].recs[i % nr] = run_rollout(dbl[i / nr], flt[i / nr], cfg, derive_seed(opt.seed, i % nr));
+          progress.advance();
+        },
+        [&](size_t i) { return std::tie(runs[i / nr].recs[i % nr]); });
+    distributed_for(
+        nm, opt.threads,
+        [&](size_t k) {
+          runs[k].fit = fit_verdict(models[k], opt.quick, opt.seed);
+          progress.advance();
+        },
+        [&](size_t k) { return std::tie(runs[k].fit); });
 
     const Index H = cfg.horizon, B = cfg.batch;
     const double eps_d = std::numeric_limits<double>::epsilon(), eps_f = std::numeric_limits<float>::epsilon();

@@ -27,6 +27,8 @@
 #include <optional>
 
 #include "common/csv.hpp"
+#include "common/distributed_for.hpp"
+#include "common/fits_codec.hpp"
 #include "common/hodge_verdict.hpp"
 #include "common/model_outputs.hpp"
 #include "common/figure.hpp"
@@ -35,6 +37,7 @@
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
 #include "common/provenance.hpp"
+#include "common/rank_session.hpp"
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
 #include "integrators/fields/field_spec.hpp"
@@ -103,7 +106,9 @@ struct FitRow {
   HodgeFitResult fit;
   HodgeFractions known;  // NaN when unknown
   double seconds = 0;
+  CWM_CODEC_FIELDS(fit, known, seconds)
 };
+CWM_CODEC_BLANK(FitRow, FitRow{codec::blank<HodgeFitResult>(), {}, 0.0})
 
 HodgeFractions unknown_fractions() {
   HodgeFractions f;
@@ -143,7 +148,7 @@ struct ModelItem {
 
 // The reference's Hodge diagnostic (REFERENCE.md 4 step 2) on rollouts of the model: its
 // harmonic ratio, identically zero up to rounding (7.3).
-struct ReferenceDiagnostic {
+struct ReferenceDiagnostic {  // plain numbers: the codec sends its bytes
   double harmonic_mean = 0, harmonic_max = 0, conservative_mean = 0, solenoidal_mean = 0;
 };
 
@@ -181,6 +186,7 @@ PhysicalParams ident_truth() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const RankSession ranks(argc, argv);
   std::string model_names;
   Index samples = 2000, model_samples = model_fit_samples(false);
   int max_degree = 6, replicas = 8;
@@ -228,61 +234,89 @@ int main(int argc, char** argv) {
       for (int r = 0; r < (s == 0 ? 1 : replicas); ++r) iitems.push_back({"seed", s, r});
     iitems.push_back({"BAOAB", 0.0, 0});  // misspecified model on the same data
 
-    Progress bar("hodge_fit", aitems.size() + mitems.size() + iitems.size() + 2 * nm);
+    // The defect at the held-out points of the model fits, for uniform and one-hot charts, direct
+    // and exact force: items (model, chart weights, exact), model-major (every model sees the same
+    // points and seeds).
+    struct DefectItem {
+      size_t model, chart;
+      bool exact;
+    };
+    std::vector<DefectItem> ditems;
+    for (size_t k = 0; k < nm; ++k)
+      for (size_t c = 0; c <= size_t(config_of(k).num_charts); ++c)
+        for (const bool exact : {false, true}) ditems.push_back({k, c, exact});
+
+    // Every sweep runs over the ranks (and threads), its results gathered in item order.
+    Progress bar("hodge_fit", aitems.size() + mitems.size() + ditems.size() + nm + iitems.size());
     // 1. analytic
     std::vector<std::optional<FitRow>> arows_opt(aitems.size());
-    parallel_for(aitems.size(), opt.threads, [&](size_t i) {
-      arows_opt[i] = run_analytic(cases[aitems[i].c], aitems[i].degree, samples, derive_seed(opt.seed, 1));
-      bar.advance();
-    });
+    distributed_for(
+        aitems.size(), opt.threads,
+        [&](size_t i) {
+          arows_opt[i] = run_analytic(cases[aitems[i].c], aitems[i].degree, samples, derive_seed(opt.seed, 1));
+          bar.advance();
+        },
+        [&](size_t i) { return std::tie(arows_opt[i]); });
     // 2. model fits (one Ceres thread each; the items run in parallel)
     std::vector<std::optional<FitRow>> mrows_opt(mitems.size());
-    parallel_for(mitems.size(), opt.threads, [&](size_t i) {
-      const HodgeTarget* t = nullptr;
-      for (const HodgeTarget& x : targets[mitems[i].model])
-        if (x.spec.part == mitems[i].part) t = &x;
-      const HodgeFitOptions o = model_fit_options(mitems[i].p, mitems[i].q, model_samples, derive_seed(opt.seed, 2));
-      const auto t0 = std::chrono::steady_clock::now();
-      mrows_opt[i].emplace(FitRow{fit_hodge(t->f, t->dim, o), unknown_fractions()});
-      mrows_opt[i]->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      bar.advance();
-    });
+    distributed_for(
+        mitems.size(), opt.threads,
+        [&](size_t i) {
+          const HodgeTarget* t = nullptr;
+          for (const HodgeTarget& x : targets[mitems[i].model])
+            if (x.spec.part == mitems[i].part) t = &x;
+          const HodgeFitOptions o = model_fit_options(mitems[i].p, mitems[i].q, model_samples, derive_seed(opt.seed, 2));
+          const auto t0 = std::chrono::steady_clock::now();
+          mrows_opt[i].emplace(FitRow{fit_hodge(t->f, t->dim, o), unknown_fractions()});
+          mrows_opt[i]->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          bar.advance();
+        },
+        [&](size_t i) { return std::tie(mrows_opt[i]); });
     std::vector<FitRow> arows, mrows;
     for (auto& r : arows_opt) arows.push_back(std::move(*r));
     for (auto& r : mrows_opt) mrows.push_back(std::move(*r));
-    // The defect at the held-out points of the model fits, for uniform and one-hot charts, and the
-    // reference's diagnostic on rollouts, per model (every model sees the same points and seeds).
+    std::vector<Mat<double>> zd(nm);  // the held-out points of model k's fits
+    for (size_t k = 0; k < nm; ++k) {
+      const HodgeFitOptions o = model_fit_options(0, 0, model_samples, derive_seed(opt.seed, 2));
+      zd[k] = sample_ball(model_samples, config_of(k).latent_dim, o.radius, o.seed, 1);
+    }
+    std::vector<ConservativityDefect> dvalues(ditems.size());
+    distributed_for(
+        ditems.size(), opt.threads,
+        [&](size_t i) {
+          const DefectItem& d = ditems[i];
+          dvalues[i] = conservativity_defect(*targets[d.model].front().model, zd[d.model],
+                                             chart_weights_row(config_of(d.model).num_charts, int(d.chart) - 1), d.exact);
+          bar.advance();
+        },
+        [&](size_t i) { return std::tie(dvalues[i]); });
     std::vector<std::vector<ConservativityDefect>> defects(nm);  // [model][uniform, chart 0, ...]
     std::vector<std::vector<ConservativityDefect>> exact_defects(nm);  // the same with the exact force
+    for (size_t i = 0; i < ditems.size(); ++i) (ditems[i].exact ? exact_defects : defects)[ditems[i].model].push_back(dvalues[i]);
+    // The reference's diagnostic on rollouts, per model.
     std::vector<ReferenceDiagnostic> refs(nm);
-    for (size_t k = 0; k < nm; ++k) {
-      const ModelConfig& mc = config_of(k);
-      const HodgeFitOptions o = model_fit_options(0, 0, model_samples, derive_seed(opt.seed, 2));
-      const Mat<double> zd = sample_ball(model_samples, mc.latent_dim, o.radius, o.seed, 1);
-      defects[k].resize(size_t(mc.num_charts) + 1);
-      exact_defects[k].resize(defects[k].size());
-      parallel_for(2 * defects[k].size(), opt.threads, [&](size_t i) {
-        const size_t c = i / 2;
-        const bool exact = i % 2 == 1;
-        (exact ? exact_defects : defects)[k][c] =
-            conservativity_defect(*targets[k].front().model, zd, chart_weights_row(mc.num_charts, int(c) - 1), exact);
-      });
-      bar.advance();
-      refs[k] = reference_diagnostic(*targets[k].front().model, opt.quick ? 8 : 32, opt.quick ? 4 : 16,
-                                     derive_seed(opt.seed, 3));
-      bar.advance();
-    }
+    distributed_for(
+        nm, opt.threads,
+        [&](size_t k) {
+          refs[k] = reference_diagnostic(*targets[k].front().model, opt.quick ? 8 : 32, opt.quick ? 4 : 16,
+                                         derive_seed(opt.seed, 3));
+          bar.advance();
+        },
+        [&](size_t k) { return std::tie(refs[k]); });
     // 3. identification
     const Trajectories clean = simulate_trajectories(TrajectorySetup{}, ident_truth(), 0.0);
     std::vector<IdentifyResult> irows(iitems.size());
-    parallel_for(iitems.size(), opt.threads, [&](size_t i) {
-      const Trajectories data = with_noise(clean, iitems[i].sigma, derive_seed(opt.seed, 100 + i));
-      IdentifyOptions o;
-      o.scheme = iitems[i].model_scheme;
-      o.fit = {ParamId::Gamma, ParamId::Alpha, ParamId::BetaCurl, ParamId::KickWeight};
-      irows[i] = identify(data, o);
-      bar.advance();
-    });
+    distributed_for(
+        iitems.size(), opt.threads,
+        [&](size_t i) {
+          const Trajectories data = with_noise(clean, iitems[i].sigma, derive_seed(opt.seed, 100 + i));
+          IdentifyOptions o;
+          o.scheme = iitems[i].model_scheme;
+          o.fit = {ParamId::Gamma, ParamId::Alpha, ParamId::BetaCurl, ParamId::KickWeight};
+          irows[i] = identify(data, o);
+          bar.advance();
+        },
+        [&](size_t i) { return std::tie(irows[i]); });
 
     // ---- files ----
     OutputDir out(opt.out_dir);

@@ -30,11 +30,13 @@
 #include "common/config_table.hpp"
 #include "common/csv.hpp"
 #include "common/curl_scaling.hpp"
+#include "common/distributed_for.hpp"
 #include "common/figure.hpp"
 #include "common/output_dir.hpp"
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
 #include "common/provenance.hpp"
+#include "common/rank_session.hpp"
 #include "common/study_cli.hpp"
 #include "common/study_models.hpp"
 #include "common/summary.hpp"
@@ -48,6 +50,11 @@
 #include "model/rollout.hpp"
 #include "train/curl_instruments.hpp"
 #include "train/quantile.hpp"
+
+namespace cwm {
+// A loss is its named terms (what travels between MPI ranks, distributed_for).
+CWM_CODEC_FIELDS_OF(LossResult, l, l.terms)
+}  // namespace cwm
 
 namespace {
 
@@ -195,8 +202,9 @@ std::vector<double> generator_norms_at_frames(const data::LatentDataset& ds, Ind
 
 struct ScanPoint {
   LossResult loss;
-  train::CurlInstruments curl;
+  train::CurlInstruments curl;  // plain numbers: the codec sends their bytes
   double T2_mean = 0;  // mean ||T||_F^2 over the R sub-steps: the curl-size penalty's term
+  CWM_CODEC_FIELDS(loss, curl, T2_mean)
 };
 
 struct LoadedModel {
@@ -249,6 +257,7 @@ Figure by_step(const std::string& title, const std::string& ylabel, bool logy) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const RankSession ranks(argc, argv);
   Config cfg;
   const ConfigTable table = cfg.table();
   const StudyOptions opt = parse_cli(
@@ -454,11 +463,14 @@ int main(int argc, char** argv) {
     const std::uint64_t noise_seed = derive_seed(opt.seed, 1);
     std::vector<ScanPoint> points(n_items);
     Progress progress("learned_curl", n_items);
-    parallel_for(n_items, opt.threads, [&](size_t i) {
-      const size_t mi = i / (nv * ns), vi = (i / ns) % nv, si = i % ns;
-      points[i] = scan_point(models[mi].model, grid[si], rotations[vi], batch, noise_seed);
-      progress.advance();
-    });
+    distributed_for(
+        n_items, opt.threads,
+        [&](size_t i) {
+          const size_t mi = i / (nv * ns), vi = (i / ns) % nv, si = i % ns;
+          points[i] = scan_point(models[mi].model, grid[si], rotations[vi], batch, noise_seed);
+          progress.advance();
+        },
+        [&](size_t i) { return std::tie(points[i]); });
     const std::vector<std::string> scan_terms = [&] {
       std::vector<std::string> t;
       for (const auto& [name, value] : points.front().loss.terms) t.push_back(name);

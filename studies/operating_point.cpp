@@ -57,11 +57,13 @@
 
 #include "common/config_table.hpp"
 #include "common/csv.hpp"
+#include "common/distributed_for.hpp"
 #include "common/figure.hpp"
 #include "common/fit.hpp"
 #include "common/output_dir.hpp"
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
+#include "common/rank_session.hpp"
 #include "common/study_cli.hpp"
 #include "common/study_models.hpp"
 #include "common/summary.hpp"
@@ -248,6 +250,7 @@ Starts data_starts(const WorldModel<double>& m, const Config& cfg, std::uint64_t
 class SquashRecorder {
  public:
   std::vector<double> kick_factor, kick_ratio, drift_factor;  // kick_ratio: |force - control| / F_max
+  CWM_CODEC_FIELDS(kick_factor, kick_ratio, drift_factor)
   void before(const SubStepEvent<double>& e) {
     const StepParams& par = e.c.params();
     if (e.letter() != 'A' || !(par.V_alg > 0)) return;
@@ -272,8 +275,9 @@ class SquashRecorder {
 // curl instruments (the same |T|, turn and norm change learned_curl reports), the squashings'
 // factors through SquashRecorder.
 struct InsideRecord {
-  std::vector<train::CurlSample> curl;
+  std::vector<train::CurlSample> curl;  // plain numbers: the codec sends their bytes
   SquashRecorder squash;
+  CWM_CODEC_FIELDS(curl, squash)
 };
 
 using train::quantile;
@@ -311,10 +315,11 @@ std::vector<Checkpoint> checkpoints(double h, double h0, int N, int H, int L, bo
 }
 
 struct Run {
-  StepConfig sc;
+  StepConfig sc;               // StepConfig and Checkpoint are plain numbers: the codec sends their bytes
   double h;
   std::vector<Checkpoint> at;
   std::vector<Mat<double>> z;  // one per checkpoint
+  CWM_CODEC_FIELDS(sc, h, at, z)
 };
 
 Run run_config(const WorldModel<double>& m, const Starts& s, StepConfig sc, double h, const std::vector<Checkpoint>& at,
@@ -417,6 +422,7 @@ struct ModelResult {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const RankSession ranks(argc, argv);
   Config cfg;
   const ConfigTable table = cfg.table();
   const StudyOptions opt = parse_cli(
@@ -477,13 +483,21 @@ int main(int argc, char** argv) {
       for (const StepConfig& sc : kConfigs)
         for (size_t hi = 0; hi < cfg.hs.size(); ++hi) items.push_back({sc, hi});
       r.runs.resize(items.size());
+      // What one item records inside its steps: only the deployed step at the model's h does, the
+      // others' stay empty (one slot per item, so that it travels with the item's run).
+      std::vector<InsideRecord> inside(items.size());
+      auto records = [&](size_t i) { return items[i].first.kept == kDeployed.kept && std::abs(cfg.hs[items[i].second] - h0) < 1e-12; };
       Progress bar("operating_point " + models[mi].name, items.size());
-      parallel_for(items.size(), opt.threads, [&](size_t i) {
-        const auto [sc, hi] = items[i];
-        const bool record = sc.kept == kDeployed.kept && std::abs(cfg.hs[hi] - h0) < 1e-12;
-        r.runs[i] = run_config(m, s, sc, cfg.hs[hi], at[hi], consistent, record ? &r.inside : nullptr);
-        bar.advance();
-      });
+      distributed_for(
+          items.size(), opt.threads,
+          [&](size_t i) {
+            const auto [sc, hi] = items[i];
+            r.runs[i] = run_config(m, s, sc, cfg.hs[hi], at[hi], consistent, records(i) ? &inside[i] : nullptr);
+            bar.advance();
+          },
+          [&](size_t i) { return std::tie(r.runs[i], inside[i]); });
+      for (size_t i = 0; i < items.size(); ++i)
+        if (records(i)) r.inside = std::move(inside[i]);
       for (const Run& x : r.runs)
         if (x.sc.kept == kDeployed.kept && same_time(x.h, h0))
           for (size_t i = 0; i < x.at.size(); ++i)

@@ -36,6 +36,7 @@
 
 #include "common/config_table.hpp"
 #include "common/csv.hpp"
+#include "common/distributed_for.hpp"
 #include "common/figure.hpp"
 #include "common/fit.hpp"
 #include "common/hyperbolic_well.hpp"
@@ -44,6 +45,7 @@
 #include "common/parallel.hpp"
 #include "common/progress.hpp"
 #include "common/provenance.hpp"
+#include "common/rank_session.hpp"
 #include "common/start_states.hpp"
 #include "common/study_cli.hpp"
 #include "common/summary.hpp"
@@ -123,6 +125,7 @@ struct Config {
 struct TensorAt {
   std::vector<double> norm, force_part, curl_part, delta, share, s;
   std::vector<bool> negative;
+  CWM_CODEC_FIELDS(norm, force_part, curl_part, delta, share, s, negative)
 };
 
 TensorAt tensor_at(const WorldModel<double>& m, const Mat<double>& z, double alpha) {
@@ -164,7 +167,7 @@ double fraction(const std::vector<bool>& v) {
 
 // ---- R3: s along reference-step trajectories ----
 
-struct FreezeStats {
+struct FreezeStats {  // plain numbers: the codec sends its bytes
   double s_median = 0, s_max = 0, change_median = 0, change_q95 = 0, change_max = 0, clamp_fraction = 0;
 };
 
@@ -204,7 +207,7 @@ FreezeStats freeze_error(const WorldModel<double>& base, double alpha, const Con
 
 // ---- R2: the harmonic well ----
 
-struct WellResult {
+struct WellResult {  // plain numbers: the codec sends its bytes
   double rho2_sampled = 0, rho2_se = 0, rho2_base = 0, rho2_adapted = 0, kin_base = 0, kin_adapted = 0, s_mean = 0;
   double clamped = 0;  // fraction of the samples at the projection radius
   double k_eff = 0, k_eff_lo = 0, k_eff_hi = 0;  // effective_exponent of the sampled <rho^2> and of it -+ 2 se
@@ -305,6 +308,7 @@ std::string alpha_key(double a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const RankSession ranks(argc, argv);
   Config cfg;
   const ConfigTable table = cfg.table();
   const StudyOptions opt = parse_cli(
@@ -327,31 +331,41 @@ int main(int argc, char** argv) {
     // R1 and R4 per model at the headline alpha (T and delta do not depend on alpha, s does).
     std::vector<TensorAt> uniform(nm);
     std::vector<std::vector<TensorAt>> shells(nm);
-    parallel_for(nm, opt.threads, [&](size_t k) {
-      const int D = wm[k].config().latent_dim;
-      uniform[k] = tensor_at(wm[k], fits::sample_ball(cfg.points, D, cfg.point_radius, derive_seed(opt.seed, 1)),
-                             cfg.alpha_headline);
-      progress.advance();
-      Mat<double> dirs = fits::sample_ball(cfg.directions, D, 1.0, derive_seed(opt.seed, 2));
-      for (Index b = 0; b < dirs.rows(); ++b) dirs.row(b) /= dirs.row(b).norm();
-      for (double r : cfg.radii) shells[k].push_back(tensor_at(wm[k], Mat<double>(r * dirs), cfg.alpha_headline));
-      progress.advance();
-    });
+    // Each sweep runs over the ranks (and threads), its results gathered in item order.
+    distributed_for(
+        nm, opt.threads,
+        [&](size_t k) {
+          const int D = wm[k].config().latent_dim;
+          uniform[k] = tensor_at(wm[k], fits::sample_ball(cfg.points, D, cfg.point_radius, derive_seed(opt.seed, 1)),
+                                 cfg.alpha_headline);
+          progress.advance();
+          Mat<double> dirs = fits::sample_ball(cfg.directions, D, 1.0, derive_seed(opt.seed, 2));
+          for (Index b = 0; b < dirs.rows(); ++b) dirs.row(b) /= dirs.row(b).norm();
+          for (double r : cfg.radii) shells[k].push_back(tensor_at(wm[k], Mat<double>(r * dirs), cfg.alpha_headline));
+          progress.advance();
+        },
+        [&](size_t k) { return std::tie(uniform[k], shells[k]); });
     // R3 per model and alpha (the same starts and draws for every alpha).
     std::vector<FreezeStats> freeze(nm * cfg.alphas.size());
-    parallel_for(freeze.size(), opt.threads, [&](size_t i) {
-      freeze[i] = freeze_error(wm[i / cfg.alphas.size()], cfg.alphas[i % cfg.alphas.size()], cfg, derive_seed(opt.seed, 3));
-      progress.advance();
-    });
+    distributed_for(
+        freeze.size(), opt.threads,
+        [&](size_t i) {
+          freeze[i] = freeze_error(wm[i / cfg.alphas.size()], cfg.alphas[i % cfg.alphas.size()], cfg, derive_seed(opt.seed, 3));
+          progress.advance();
+        },
+        [&](size_t i) { return std::tie(freeze[i]); });
     // R2 per drift and alpha (the same draws for every alpha and drift).
     std::vector<DriftVariant> drifts;
     for (const std::string& d : cfg.well_drifts) drifts.push_back(parse_drift_variant(d));
     const size_t na = cfg.well_alphas.size();
     std::vector<WellResult> well(drifts.size() * na);
-    parallel_for(well.size(), opt.threads, [&](size_t i) {
-      well[i] = run_well(cfg, cfg.well_alphas[i % na], drifts[i / na], derive_seed(opt.seed, 4));
-      progress.advance();
-    });
+    distributed_for(
+        well.size(), opt.threads,
+        [&](size_t i) {
+          well[i] = run_well(cfg, cfg.well_alphas[i % na], drifts[i / na], derive_seed(opt.seed, 4));
+          progress.advance();
+        },
+        [&](size_t i) { return std::tie(well[i]); });
 
     OutputDir out(opt.out_dir);
     nlohmann::json config = table.json();
