@@ -39,7 +39,7 @@ find_package(Python 3.9 REQUIRED COMPONENTS Interpreter)
 add_test(NAME layers COMMAND ${Python_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/check_layers.py --root ${CMAKE_SOURCE_DIR})
 add_test(NAME layers_checker COMMAND ${Python_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/check_layers.py --self-test)
 
-# With Open MPI (-DCWM_MPI=ON): a quick study, the sampling budget and `cwm compare` run as one
+# With Open MPI (-DCWM_MPI=ON): two quick studies, the sampling budget and `cwm compare` run as one
 # process and under mpirun with R = 1, 2 and 3 ranks, and every output file must be the same
 # bytes (tests/distributed/same_bytes_over_ranks.py; compare's measured CPU columns and the CPU
 # figure left out). mpirun refuses root unless told, and CI may run as root.
@@ -57,7 +57,18 @@ if(CWM_MPI)
                    --skip-files "work_precision_cpu.*" --skip-columns cpu_ns_per_particle_step cpu_seconds
                    -- $<TARGET_FILE:cwm> compare BAOAB OBABO "B A O" --field harmonic:omega=2 --quick --h 0.5
                    --threads 1 --out-dir {out})
-  set_tests_properties(mpi_rotation_same_bytes mpi_sampling_budget_same_bytes mpi_compare_same_bytes PROPERTIES
+  add_test(NAME mpi_risk_metric_same_bytes
+           COMMAND ${CWM_SAME_BYTES} --work ${CMAKE_BINARY_DIR}/mpi_same_bytes/risk_metric
+                   -- $<TARGET_FILE:risk_metric> --quick --threads 1 --out-dir {out})
+  # The ranks other than 0 write nothing anywhere: rotation reads a CSV it wrote back after its
+  # sweep, which they hold in memory (studies/common/memory_files.hpp); each rank's TMPDIR is
+  # watched with inotify while the run lasts (tests/distributed/nonroot_writes_nothing.py).
+  add_test(NAME mpi_nonroot_writes_nothing
+           COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/distributed/nonroot_writes_nothing.py
+                   --mpirun ${MPIEXEC_EXECUTABLE} --ranks 2 --work ${CMAKE_BINARY_DIR}/mpi_nonroot_writes_nothing
+                   -- $<TARGET_FILE:rotation> --quick --threads 1 --out-dir {out})
+  set_tests_properties(mpi_rotation_same_bytes mpi_sampling_budget_same_bytes mpi_compare_same_bytes
+                       mpi_risk_metric_same_bytes mpi_nonroot_writes_nothing PROPERTIES
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"
                        TIMEOUT 300 PROCESSORS 2)
 endif()
