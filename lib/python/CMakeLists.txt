@@ -22,9 +22,11 @@ set_tests_properties(python_module PROPERTIES TIMEOUT 600 ENVIRONMENT
 if(CWM_SANITIZE)
   # An ASan-instrumented extension module needs the ASan runtime loaded before anything else, and
   # the interpreter is not instrumented: preload libasan. CPython frees none of its own objects at
-  # exit, so leak detection is off for this one test (ASan errors and UBSan still stop it).
+  # exit, so leak detection is off for this one test (ASan errors and UBSan still stop it). The
+  # option is appended to the caller's ASAN_OPTIONS (a later option wins), so the other checks
+  # scripts/sanitize.sh asks for stay on here too.
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE cwm_libasan
                   OUTPUT_STRIP_TRAILING_WHITESPACE)
-  set_property(TEST python_module APPEND PROPERTY ENVIRONMENT
-               "LD_PRELOAD=${cwm_libasan}" "ASAN_OPTIONS=detect_leaks=0")
+  set_property(TEST python_module APPEND PROPERTY ENVIRONMENT "LD_PRELOAD=${cwm_libasan}")
+  set_property(TEST python_module PROPERTY ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::detect_leaks=0")
 endif()
