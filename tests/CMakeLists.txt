@@ -1,15 +1,30 @@
 # Every tests/**/*_test.cpp is one GoogleTest executable; every tests/bench/*_bench.cpp one
 # Google Benchmark executable (benchmarks are run by hand, never as tests).
+# In a sanitized build, the processes mpirun starts report Open MPI's own leaks at MPI_Finalize:
+# the tests that run executables under mpirun get LSan suppressions naming Open MPI's libraries
+# only (sanitize/lsan-openmpi.supp says why), with the slow unwinding that reaches their frames
+# (appended to the caller's LSAN_OPTIONS; ASan reads common flags from LSAN_OPTIONS too).
+set(CWM_MPIRUN_TESTS cli_train_ranks_test)
+set(CWM_MPIRUN_ENVIRONMENT "")
+if(CWM_SANITIZE AND CWM_MPI)
+  set(CWM_MPIRUN_ENVIRONMENT
+      "LSAN_OPTIONS=string_append::suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitize/lsan-openmpi.supp:fast_unwind_on_malloc=0")
+endif()
+
 file(GLOB_RECURSE CWM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(src ${CWM_TESTS})
   get_filename_component(name ${src} NAME_WE)
+  set(environment "")
+  if(name IN_LIST CWM_MPIRUN_TESTS)
+    set(environment ENVIRONMENT_MODIFICATION "${CWM_MPIRUN_ENVIRONMENT}")
+  endif()
   if(src MATCHES "/tests/studies/")
-    cwm_add_test(${name} ${src} LIBS cwm_integrators cwm_study_common)
+    cwm_add_test(${name} ${src} LIBS cwm_integrators cwm_study_common ${environment})
     if(CWM_STUDY_TARGETS)
       add_dependencies(${name} ${CWM_STUDY_TARGETS})  # smoke tests run the study executables
     endif()
   else()
-    cwm_add_test(${name} ${src} LIBS cwm_integrators)
+    cwm_add_test(${name} ${src} LIBS cwm_integrators ${environment})
   endif()
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(${name} cwm cwm-full)  # tests may run the CLI
@@ -60,4 +75,8 @@ if(CWM_MPI)
   set_tests_properties(mpi_rotation_same_bytes mpi_sampling_budget_same_bytes mpi_compare_same_bytes PROPERTIES
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1"
                        TIMEOUT 300 PROCESSORS 2)
+  if(CWM_MPIRUN_ENVIRONMENT)
+    set_tests_properties(mpi_rotation_same_bytes mpi_sampling_budget_same_bytes mpi_compare_same_bytes PROPERTIES
+                         ENVIRONMENT_MODIFICATION "${CWM_MPIRUN_ENVIRONMENT}")
+  endif()
 endif()
