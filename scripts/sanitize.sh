@@ -42,8 +42,8 @@ if ! cmake --build "$BUILD" -j"$JOBS" | tee "$BUILD/sanitize-build.log"; then
   exit 1
 fi
 built=$(date +%s)
-steps=$(grep -o '^\[[0-9]*/[0-9]*\]' "$BUILD/sanitize-build.log" | tail -n1 | tr -d '[]' || true)
-echo "build: $((built - start)) s, ${steps:-0} steps run (k/n); load average after $(load)" >> "$summary"
+steps=$(grep -o '^\[[0-9]*/[0-9]*\]' "$BUILD/sanitize-build.log" | tail -n1 | tr -d '[]' | sed 's|/| of |' || true)
+echo "build: $((built - start)) s, ${steps:-0} steps run; load average after $(load)" >> "$summary"
 
 status=0
 ctest --test-dir "$BUILD" -j"$JOBS" --output-on-failure "$@" 2>&1 | tee "$BUILD/sanitize-ctest.log" || status=$?
