@@ -13,6 +13,8 @@
 // They have no potential, so their phi is 0 (the integrators' energy then counts only kinetic energy).
 // register_test_fields<T>() adds the three names to the field-spec registry (once; later calls do nothing).
 #pragma once
+#include <mutex>
+
 #include "core/scalar.hpp"
 #include "integrators/fields/analytic.hpp"
 #include "integrators/fields/field_spec.hpp"
@@ -78,7 +80,7 @@ class UniformForce final : public fields::AnalyticField<T> {
 };
 
 template <class T>
-void register_test_fields() {
+void register_test_fields_once() {
   using fields::FieldParams;
   auto& r = fields::field_registry<T>();
   if (r.count("rotation-force")) return;
@@ -96,6 +98,16 @@ void register_test_fields() {
     const double c = p.number("c", 1.0);
     return std::make_unique<UniformForce<T>>(d, c, p.integer("k", 0));
   });
+}
+
+// Idempotent and safe to call from several threads at once: the studies' sweeps make Hodge
+// targets (make_hodge_target) on worker threads, and two first calls racing on the registry
+// registered "rotation-force" twice. Once per scalar type; a caller that registered them already
+// (by name) is left alone.
+template <class T>
+void register_test_fields() {
+  static std::once_flag once;
+  std::call_once(once, [] { register_test_fields_once<T>(); });
 }
 
 }  // namespace cwm::fits

@@ -6,7 +6,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <thread>
 #include <vector>
 
 #include "integrators/fields/field_spec.hpp"
@@ -215,6 +217,27 @@ TEST(HodgeFit, LinearSolverChoiceAndErrors) {
   EXPECT_THROW(fit_hodge(field_part(*f, FieldPart::Force), 3, o), InputError);
   EXPECT_THROW(parse_field_part("torque"), InputError);
   EXPECT_THROW(parse_boundary("neumann"), InputError);
+}
+
+// The studies' sweeps make Hodge targets on worker threads: the first calls may race. Before the
+// fix two of them both registered "rotation-force" and one threw "already registered". (float:
+// a scalar no other test of this executable registers, so its first call is the race.)
+TEST(HodgeTestFields, RegistrationIsSafeFromManyThreadsAtOnce) {
+  std::vector<std::thread> threads;
+  std::atomic<int> failures{0};
+  for (int t = 0; t < 8; ++t)
+    threads.emplace_back([&] {
+      try {
+        register_test_fields<float>();
+      } catch (...) {
+        ++failures;
+      }
+    });
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(failures.load(), 0);
+  for (const char* name : {"rotation-force", "vortex-force", "uniform-force"})
+    EXPECT_EQ(fields::field_registry<float>().count(name), 1u) << name;
+  register_test_fields<float>();  // later calls do nothing
 }
 
 }  // namespace
