@@ -9,24 +9,15 @@
 #include <system_error>
 
 #include "core/types.hpp"
+#include "io/unique_fd.hpp"
 
 namespace cwm::io {
 
 namespace {
 
-// Owns a POSIX descriptor so every early exit closes it. POSIX rather than std::ofstream
-// because only fsync() guarantees the data reach the disk before the rename publishes them.
-struct Fd {
-  int fd = -1;
-  ~Fd() {
-    if (fd >= 0) ::close(fd);
-  }
-  int release() {
-    int f = fd;
-    fd = -1;
-    return f;
-  }
-};
+// POSIX rather than std::ofstream because only fsync() guarantees the data reach the disk
+// before the rename publishes them.
+using Fd = UniqueFd;
 
 [[noreturn]] void fail(const std::string& path, const std::string& tmp, const std::string& what) {
   std::error_code ignored;

@@ -9,19 +9,11 @@
 #include <cstring>
 
 #include "core/types.hpp"
+#include "io/unique_fd.hpp"
 
 namespace cwm::io {
 
-namespace {
-
-struct Fd {
-  int fd = -1;
-  ~Fd() {
-    if (fd >= 0) ::close(fd);
-  }
-};
-
-}  // namespace
+using Fd = UniqueFd;
 
 std::shared_ptr<const MappedFile> MappedFile::open(const std::string& path) {
   Fd in;
