@@ -112,7 +112,7 @@ struct Config {
   double rtol = 1e-12, atol = 1e-13; // reference tolerances (cvode-adams; arkode-erk checks it)
   double fit_h_max = 0.0625;         // slopes fitted over h <= fit_h_max ...
   double fit_floor_factor = 30;      // ... and errors above this multiple of the reference floor
-  double settle_tolerance = 0.1;     // the settled window's halving orders agree to this (fit.hpp settled_order)
+  double settle_tolerance = kSettleTolerance;  // the settled window's halving orders agree to this (fit.hpp)
   std::string models;                // default: every model of results/model/models.json
   int wm_chart = -1;                 // fixed chart weights: uniform (-1) or one-hot
   double wm_action = 0.5;            // fixed action, every component

@@ -54,9 +54,13 @@ struct SettledOrder {
   bool reported() const { return status == OrderStatus::Asymptotic; }
 };
 
+// The halving orders of a settled window agree within this: the convergence study's default
+// settle_tolerance and `cwm compare`'s rule, one constant so the two cannot drift apart.
+inline constexpr double kSettleTolerance = 0.1;
+
 // Over the points (x = step size, y = error) with x <= x_max and y > floor, in the order given
-// (coarsest first); tolerance on the halving orders (0.1 in the studies), min_points >= 3.
+// (coarsest first); tolerance on the halving orders, min_points >= 3.
 SettledOrder settled_order(const std::vector<double>& x, const std::vector<double>& y, double x_max, double floor,
-                           double tolerance = 0.1, std::size_t min_points = 3);
+                           double tolerance = kSettleTolerance, std::size_t min_points = 3);
 
 }  // namespace cwm::study

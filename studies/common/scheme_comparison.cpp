@@ -67,7 +67,6 @@ nlohmann::json CompareSettings::json() const {
 namespace {
 
 const double kNan = std::numeric_limits<double>::quiet_NaN();
-const double kSettleTolerance = 0.1;  // as the convergence study's settle_tolerance
 
 // Order against the continuous model; verdict "inconsistent" when the error does not fall at the
 // finest halving in the window (order <= 1/2, the convergence study's test for "no limit").
